@@ -1,0 +1,39 @@
+# uavmec — one-command setup, tests, training, figures.
+PY_BOOT ?= python3
+VENV    := .venv
+PY      := $(VENV)/bin/python
+STAMP   := $(VENV)/.installed
+PROFILE ?= quick
+TORCH_VERSION := 2.13.0
+
+.PHONY: setup test test-slow train evaluate bench reproduce-figures clean
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PY_BOOT) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==$(TORCH_VERSION)
+	$(PY) -m pip install -q -e ".[dev]"
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+test: $(STAMP)
+	WANDB_MODE=disabled $(PY) -m pytest -q
+
+test-slow: $(STAMP)
+	WANDB_MODE=disabled $(PY) -m pytest -q -m slow
+
+train: $(STAMP)
+	WANDB_MODE=disabled $(PY) -m uavmec.train algo=frl profile=quick
+
+evaluate: $(STAMP)
+	$(PY) -m uavmec.evaluate policy=greedy eval.episodes=16
+
+bench: $(STAMP)
+	$(PY) experiments/bench_env.py
+
+reproduce-figures: $(STAMP)
+	WANDB_MODE=disabled $(PY) experiments/reproduce_figures.py profile=$(PROFILE)
+
+clean:
+	rm -rf outputs multirun figures/.cache

@@ -1,0 +1,35 @@
+"""uavmec: two-hop age-of-information scheduling for multi-UAV mobile edge computing.
+
+Importing the package has no side effects; :func:`make_env` builds the batched
+TorchRL environment of SPEC §9.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__version__ = "0.1.0"
+__all__ = ["make_env", "EnvConfig", "__version__"]
+
+from uavmec.env.config import EnvConfig
+
+
+def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
+             device: str = "cpu", **env_overrides: Any):
+    """Build a :class:`~uavmec.env.two_hop.TwoHopAoIEnv` (SPEC §14).
+
+    Args:
+        batch_size: env batch shape, ``()`` or ``(B,)``.
+        seed: seed of the environment's RNG (positions, tasks, fading).
+        device: torch device of every tensor.
+        **env_overrides: keys of :class:`EnvConfig` (SPEC §14 names).
+
+    Examples:
+        >>> env = make_env(batch_size=(4,), seed=0, num_devices=9)
+        >>> env.rollout(3).batch_size
+        torch.Size([4, 3])
+    """
+    from uavmec.env.two_hop import TwoHopAoIEnv
+
+    cfg = EnvConfig.from_dict(env_overrides)
+    return TwoHopAoIEnv(cfg, batch_size=batch_size, seed=seed, device=device)
