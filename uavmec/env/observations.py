@@ -1,0 +1,114 @@
+"""Observations and global state (SPEC §9), every entry normalised to O(1).
+
+UAV m (``O_U = 8K + 2M + 5``), in this order:
+    A^U_k / obs_aoi_scale (K) · R_{m,k}/R_max, the hop-1 rate normalised by the rate
+    straight below the UAV — a monotone transform of g_{m,k} (K) · device positions /
+    area (2K, x then y per device) · stage-0 flag (K) · locked-to-this-UAV flag (K) ·
+    remaining upload fraction (K) · covered flag, horizontal distance ≤ r_max (K) ·
+    own position / area (2) · own velocity = displacement / max_step (2) · all UAV
+    positions / area (2M) · t / T (1).
+BS (``O_B = K + 2ML + 3M + 1``):
+    A^B_k / obs_aoi_scale (K) · log₂(1 + P_max|h_{m,l}|²/σ²) / log₂(1 + P_max g_ref/σ²)
+    with g_ref = β₀/(h−H)² (ML) · the SIC interference each UAV saw on each subcarrier
+    in the last slot, log₂(1 + I/σ²) on the same scale (ML) · per-UAV backlog of
+    stage 1 and stage 3 in cycles / mean C, stage 2 in bits / mean D (3M) · t / T (1).
+State: all UAV observations flattened, then the BS observation.
+
+Observations after a step carry A(t+1) and the channel of the slot just simulated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import Tensor
+
+from uavmec.env.config import KB_BITS, EnvConfig
+from uavmec.env.state import STAGE_BS_COMPUTE, STAGE_FORWARD, STAGE_UAV_COMPUTE, EnvState
+from uavmec.physics import hop1_rates, horizontal_distance
+
+
+def hop1_rate_ref(cfg: EnvConfig) -> float:
+    """Best hop-1 rate (bits/slot): a device straight below the UAV."""
+    snr = cfg.device_power_w * cfg.beta0 / (cfg.uav_altitude_m**2 * cfg.noise_w)
+    return cfg.hop1_bandwidth_hz * math.log2(1.0 + snr) * cfg.slot_s
+
+
+def hop2_log_ref(cfg: EnvConfig) -> float:
+    """log₂(1 + P_max β₀ / ((h−H)² σ²)), the hop-2 spectral efficiency over the BS."""
+    d = max(abs(cfg.uav_altitude_m - cfg.bs_height_m), 1.0)
+    return math.log2(1.0 + cfg.uav_power_w * cfg.beta0 / (d * d * cfg.noise_w))
+
+
+def per_uav_sum(values: Tensor, owner: Tensor, mask: Tensor, num_uavs: int) -> Tensor:
+    """Σ over devices of ``values`` where ``mask``, grouped by owner UAV: ``[*B, M]``."""
+    one_hot = (owner.unsqueeze(-2) == torch.arange(num_uavs, device=owner.device).unsqueeze(-1))
+    return (one_hot & mask.unsqueeze(-2)).to(values.dtype).mul(values.unsqueeze(-2)).sum(-1)
+
+
+def backlogs(cfg: EnvConfig, s: EnvState) -> tuple[Tensor, Tensor, Tensor]:
+    """Remaining work per UAV: stage-1 cycles, stage-2 bits, stage-3 cycles, each ``[*B, M]``."""
+    m = cfg.num_uavs
+    return (per_uav_sum(s.remaining, s.owner, s.stage == STAGE_UAV_COMPUTE, m),
+            per_uav_sum(s.remaining, s.owner, s.stage == STAGE_FORWARD, m),
+            per_uav_sum(s.remaining, s.owner, s.stage == STAGE_BS_COMPUTE, m))
+
+
+def uav_observation(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor) -> Tensor:
+    """``[*B, M, O_U]`` observation of every UAV (layout in the module docstring)."""
+    m, k = cfg.num_uavs, cfg.num_devices
+    batch = s.uav_xy.shape[:-2]
+    _, rate = hop1_rates(s.uav_xy, s.dev_xy, altitude=cfg.uav_altitude_m, beta0=cfg.beta0,
+                         power=cfg.device_power_w, noise=cfg.noise_w,
+                         bandwidth=cfg.hop1_bandwidth_hz, slot=cfg.slot_s)
+    dist = horizontal_distance(s.uav_xy, s.dev_xy)
+    dtype = s.uav_xy.dtype
+
+    def per_uav(x: Tensor) -> Tensor:  # [*B, K] shared → [*B, M, K]
+        return x.unsqueeze(-2).expand(*batch, m, x.shape[-1])
+
+    stage0 = (s.stage == 0).to(dtype)
+    locked = (s.owner.unsqueeze(-2) == torch.arange(m, device=s.owner.device).unsqueeze(-1))
+    locked = locked & (s.stage == 0).unsqueeze(-2)
+    upload_left = torch.where(s.stage == 0, s.remaining / s.data_bits, torch.zeros_like(s.remaining))
+    t_frac = (s.t.to(dtype) / cfg.episode_slots).reshape(*batch, 1, 1).expand(*batch, m, 1)
+    parts = [
+        per_uav(aoi_uav / cfg.obs_aoi_scale_slots),
+        rate / hop1_rate_ref(cfg),
+        per_uav(s.dev_xy.reshape(*batch, 2 * k) / cfg.area_m),
+        per_uav(stage0),
+        locked.to(dtype),
+        per_uav(upload_left),
+        (dist <= cfg.coverage_radius_m).to(dtype),
+        s.uav_xy / cfg.area_m,
+        s.uav_vel,
+        per_uav(s.uav_xy.reshape(*batch, 2 * m) / cfg.area_m),
+        t_frac,
+    ]
+    return torch.cat(parts, dim=-1)
+
+
+def bs_observation(cfg: EnvConfig, s: EnvState, aoi_bs: Tensor) -> Tensor:
+    """``[*B, 1, O_B]`` observation of the BS (layout in the module docstring)."""
+    batch = s.uav_xy.shape[:-2]
+    dtype = s.uav_xy.dtype
+    ref = hop2_log_ref(cfg)
+    gain = torch.log2(1.0 + cfg.uav_power_w * s.hop2_gain / cfg.noise_w) / ref
+    interf = torch.log2(1.0 + s.hop2_interference / cfg.noise_w) / ref
+    b1, b2, b3 = backlogs(cfg, s)
+    mean_c = 0.5 * (cfg.task_cycles[0] + cfg.task_cycles[1])
+    mean_d = 0.5 * (cfg.task_data_kb[0] + cfg.task_data_kb[1]) * KB_BITS
+    parts = [
+        aoi_bs / cfg.obs_aoi_scale_slots,
+        gain.reshape(*batch, -1),
+        interf.reshape(*batch, -1),
+        b1 / mean_c, b2 / mean_d, b3 / mean_c,
+        (s.t.to(dtype) / cfg.episode_slots).unsqueeze(-1),
+    ]
+    return torch.cat(parts, dim=-1).unsqueeze(-2)
+
+
+def global_state(uav_obs: Tensor, bs_obs: Tensor) -> Tensor:
+    """``[*B, S]``: all UAV observations flattened, then the BS observation."""
+    return torch.cat([uav_obs.flatten(-2), bs_obs.flatten(-2)], dim=-1)
