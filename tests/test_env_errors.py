@@ -1,0 +1,63 @@
+"""Bad input is refused with an error that names the offending field (SPEC §14)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from uavmec import make_env
+from uavmec.env.config import ConfigError, EnvConfig
+
+
+@pytest.mark.parametrize("overrides, key", [
+    ({"num_devices": 0}, "num_devices"),
+    ({"num_uavs": 2, "noma_users": 3}, "noma_users"),
+    ({"noma_users": 0}, "noma_users"),
+    ({"offload_ratio": 1.5}, "offload_ratio"),
+    ({"output_ratio": -0.1}, "output_ratio"),
+    ({"hop2_subcarriers": -1}, "hop2_subcarriers"),
+    ({"hop1_subcarriers": 2.5}, "hop1_subcarriers"),
+    ({"task_data_kb": [50, 20]}, "task_data_kb"),
+    ({"task_cycles": [0, 10]}, "task_cycles"),
+    ({"area_m": float("nan")}, "area_m"),
+    ({"uav_compute": "yes"}, "uav_compute"),
+    ({"num_devise": 3}, "num_devise"),
+    ({"num_devices": 2, "layout": {"devices": [[1, 1]]}}, "layout.devices"),
+    ({"layout": {"uavs": [[1, 1], [2, 2], [50, 50], [90, 90], [150, 150]]}}, "layout.uavs"),
+    ({"layout": {"uavs": [[1, 1], [30, 30], [60, 60], [90, 90], [250, 150]]}}, "layout.uavs"),
+    ({"layout": {"drones": []}}, "layout.drones"),
+])
+def test_bad_config_names_the_key(overrides, key):
+    with pytest.raises(ConfigError) as err:
+        EnvConfig.from_dict(overrides)
+    assert err.value.key == key
+    assert f"`{key}`" in str(err.value)
+    with pytest.raises(ConfigError):
+        make_env(**overrides)
+
+
+def test_wrong_action_shape_is_refused():
+    env = make_env(batch_size=(2,), seed=0)
+    td = env.reset()
+    td["uav", "action"] = torch.zeros(2, 5, 21)
+    td["bs", "action"] = torch.zeros(2, 1, 20)
+    with pytest.raises(ValueError, match=r"\('uav', 'action'\)"):
+        env.step(td)
+
+
+def test_nan_action_is_refused():
+    env = make_env(batch_size=(2,), seed=0)
+    td = env.reset()
+    td["uav", "action"] = torch.zeros(2, 5, 22)
+    bad = torch.zeros(2, 1, 20)
+    bad[1, 0, 3] = float("nan")
+    td["bs", "action"] = bad
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(td)
+
+
+def test_step_before_reset_is_refused():
+    env = make_env(seed=0)
+    td = env.full_action_spec.zero()
+    with pytest.raises(RuntimeError, match="reset"):
+        env._step(td)

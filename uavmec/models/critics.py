@@ -1,0 +1,79 @@
+"""Critics of MADDPG and FRL (SPEC §10), each agent with its own parameters.
+
+Key layout (written by the losses into a scratch TensorDict, batch ``[N]``):
+
+* centralised critics (MADDPG), one per agent, ``Q_i(s, a_all)``:
+  ``(g,"critic_state") [N,n_g,S]`` and ``(g,"joint_action") [N,n_g,A_all]`` ->
+  ``(g,"state_action_value") [N,n_g,1]`` for group ``g`` in {uav, bs}
+  (``n_uav = M``, ``n_bs = 1``). Row ``i`` is agent ``i``'s own input, so the
+  actor loss can hand each critic a joint action with only its own slot replaced.
+* global critic (FRL), ``Q^g(s, a_all)``: ``"state" [*,S]`` and ``"joint_action"
+  [*,A_all]`` -> ``"global_value" [*,1]``; any leading dims. Twins are two such
+  modules, independently initialised, stacked by the loss.
+* local critics (FRL), ``Q_i(o_i, a_i)``: ``(g,"observation")``, ``(g,"action")``
+  -> ``(g,"local_value") [N,n_g,1]``.
+
+``A_all = M·A_U + A_B``: the UAV actions flattened in agent order, then the BS
+action (:func:`joint_action_dim`).
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict.nn import TensorDictModule
+from torchrl.modules import MLP, MultiAgentMLP
+
+from uavmec.env.config import EnvConfig
+from uavmec.models.actors import NetworkConfig
+
+GROUPS: tuple[str, str] = ("uav", "bs")
+"""Agent groups in joint-action order."""
+
+
+def joint_action_dim(env_cfg: EnvConfig) -> int:
+    """``A_all = M·A_U + A_B``."""
+    return env_cfg.num_uavs * env_cfg.uav_action_dim + env_cfg.bs_action_dim
+
+
+def _group_sizes(env_cfg: EnvConfig) -> dict[str, tuple[int, int, int]]:
+    """``group -> (n_agents, obs_dim, action_dim)``."""
+    return {"uav": (env_cfg.num_uavs, env_cfg.uav_obs_dim, env_cfg.uav_action_dim),
+            "bs": (1, env_cfg.bs_obs_dim, env_cfg.bs_action_dim)}
+
+
+def _multi_mlp(*, n_in: int, n_agents: int, hidden: tuple[int, ...], net: NetworkConfig,
+               device: torch.device | str | None) -> MultiAgentMLP:
+    return MultiAgentMLP(
+        n_agent_inputs=n_in, n_agent_outputs=1, n_agents=n_agents, centralized=False,
+        share_params=False, depth=len(hidden), num_cells=list(hidden),
+        activation_class=net.activation_class, device=device,
+    )
+
+
+def make_central_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
+                        device: torch.device | str | None = None) -> TensorDictModule:
+    """MADDPG ``Q_i(s, a_1..a_N)`` for every agent of ``group`` (hidden: ``global_critic_hidden``)."""
+    n_agents = _group_sizes(env_cfg)[group][0]
+    module = _multi_mlp(n_in=env_cfg.state_dim + joint_action_dim(env_cfg), n_agents=n_agents,
+                        hidden=net.global_critic_hidden, net=net, device=device)
+    return TensorDictModule(module, in_keys=[(group, "critic_state"), (group, "joint_action")],
+                            out_keys=[(group, "state_action_value")])
+
+
+def make_local_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
+                      device: torch.device | str | None = None) -> TensorDictModule:
+    """FRL ``Q_i(o_i, a_i)`` for every agent of ``group`` (hidden: ``local_critic_hidden``)."""
+    n_agents, obs_dim, act_dim = _group_sizes(env_cfg)[group]
+    module = _multi_mlp(n_in=obs_dim + act_dim, n_agents=n_agents,
+                        hidden=net.local_critic_hidden, net=net, device=device)
+    return TensorDictModule(module, in_keys=[(group, "observation"), (group, "action")],
+                            out_keys=[(group, "local_value")])
+
+
+def make_global_critic(env_cfg: EnvConfig, *, net: NetworkConfig,
+                       device: torch.device | str | None = None) -> TensorDictModule:
+    """FRL ``Q^g(s, a_all)``, one network; call twice for twin critics."""
+    module = MLP(in_features=env_cfg.state_dim + joint_action_dim(env_cfg), out_features=1,
+                 depth=len(net.global_critic_hidden), num_cells=list(net.global_critic_hidden),
+                 activation_class=net.activation_class, device=device)
+    return TensorDictModule(module, in_keys=["state", "joint_action"], out_keys=["global_value"])

@@ -1,0 +1,285 @@
+"""Machinery shared by :class:`~uavmec.objectives.maddpg.MADDPGLoss` and
+:class:`~uavmec.objectives.frl.FRLLoss`.
+
+Both losses see the two agent groups of SPEC §9 — M UAVs and one BS — and use
+the same pieces:
+
+* functional actors (``uav_actor``, ``bs_actor``) with target copies;
+* the *joint action* ``a_all = cat(uav actions flattened [M·A_U], bs action [A_B])``
+  (:func:`flat_joint_action`);
+* for the actor losses, one joint action per agent in which only that agent's
+  slot is replaced by its current policy output (:func:`per_agent_joint_actions`),
+  so that all M+1 agents' ``Q(s, a_{-i}, μ_i(o_i))`` are one batched call;
+* TD(0) targets ``y = r + γ·(1 − terminated)·Q'`` (bootstrap through truncation,
+  not termination), built in the loss rather than by a TorchRL value estimator
+  because each target mixes both groups' actions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import NestedKey, TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictParams, TensorDictSequential
+from tensordict.utils import unravel_key
+from torch import Tensor, nn
+from torchrl.objectives import LossModule
+from torchrl.objectives.utils import ValueEstimators
+
+from uavmec.env.config import EnvConfig
+
+
+def flat_joint_action(uav_action: Tensor, bs_action: Tensor) -> Tensor:
+    """``[*, M, A_U]``, ``[*, 1, A_B]`` -> ``[*, M·A_U + A_B]`` (UAVs in index order, then BS)."""
+    return torch.cat([uav_action.flatten(-2), bs_action.flatten(-2)], dim=-1)
+
+
+def per_agent_joint_actions(uav_batch: Tensor, bs_batch: Tensor, uav_pi: Tensor,
+                            bs_pi: Tensor) -> Tensor:
+    """Joint actions ``[*, M+1, A_all]``: row ``i`` is ``(a_{-i}, μ_i(o_i))``.
+
+    Rows ``0..M-1`` replace UAV ``i``'s slot of the batch action by ``uav_pi[..., i, :]``;
+    row ``M`` replaces the BS slot by ``bs_pi``. Every other slot holds the batch
+    (replay) action. Pure tensor ops (``torch.where`` on an identity mask), so the
+    gradient of row ``i`` reaches only agent ``i``'s policy output.
+
+    Args:
+        uav_batch: replayed UAV actions ``[*, M, A_U]``.
+        bs_batch: replayed BS action ``[*, 1, A_B]``.
+        uav_pi: current UAV policy outputs ``[*, M, A_U]``.
+        bs_pi: current BS policy output ``[*, 1, A_B]``.
+    """
+    m = uav_batch.shape[-2]
+    rows = torch.arange(m + 1, device=uav_batch.device)
+    uav_sel = (rows[:, None] == torch.arange(m, device=uav_batch.device)[None, :])[..., None]
+    bs_sel = (rows == m)[:, None, None]                      # [M+1, 1, 1]
+    uav = torch.where(uav_sel, uav_pi.unsqueeze(-3), uav_batch.unsqueeze(-3))  # [*, M+1, M, A_U]
+    bs = torch.where(bs_sel, bs_pi.unsqueeze(-3), bs_batch.unsqueeze(-3))      # [*, M+1, 1, A_B]
+    return torch.cat([uav.flatten(-2), bs.flatten(-2)], dim=-1)
+
+
+def td0_target(reward: Tensor, terminated: Tensor, next_value: Tensor, gamma: float) -> Tensor:
+    """``y = r + γ·(1 − terminated)·Q'`` (all shaped alike, e.g. ``[N, n, 1]``)."""
+    return reward + gamma * (~terminated.bool()).to(reward.dtype) * next_value
+
+
+def _next(key: NestedKey) -> tuple[str, ...]:
+    return unravel_key(("next", key))
+
+
+class TwoGroupLoss(LossModule):
+    """Base class: functional UAV/BS actors, key handling, TD(0) bookkeeping.
+
+    Subclasses register their critics with :meth:`_add_network` and implement
+    :meth:`critic_loss` and :meth:`actor_loss`; :meth:`forward` returns both.
+    """
+
+    @dataclass
+    class _AcceptedKeys:
+        """Tensor keys read from a sampled batch (SPEC §9 names by default).
+
+        Rewards and terminated flags are read under ``"next"``; observations
+        and the state at both the root and under ``"next"``.
+        """
+
+        uav_observation: NestedKey = ("uav", "observation")
+        uav_action: NestedKey = ("uav", "action")
+        bs_observation: NestedKey = ("bs", "observation")
+        bs_action: NestedKey = ("bs", "action")
+        state: NestedKey = "state"
+        uav_reward: NestedKey = ("uav", "reward")
+        bs_reward: NestedKey = ("bs", "reward")
+        uav_terminated: NestedKey = ("uav", "terminated")
+        bs_terminated: NestedKey = ("bs", "terminated")
+
+    tensor_keys: _AcceptedKeys
+    default_keys = _AcceptedKeys
+    default_value_estimator = ValueEstimators.TD0
+
+    uav_actor: TensorDictModule
+    uav_actor_params: TensorDictParams
+    target_uav_actor_params: TensorDictParams
+    bs_actor: TensorDictModule
+    bs_actor_params: TensorDictParams
+    target_bs_actor_params: TensorDictParams
+
+    _critic_names: tuple[str, ...] = ()
+
+    def __init__(self, *, uav_actor: TensorDictModule, bs_actor: TensorDictModule,
+                 gamma: float = 0.99) -> None:
+        super().__init__()
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        self.gamma = float(gamma)
+        self._critic_names = ()
+        # Kept out of the module tree: the actors' parameters are registered once,
+        # as ``uav_actor_params`` / ``bs_actor_params`` (the same tensors).
+        self.__dict__["_policy"] = TensorDictSequential(uav_actor, bs_actor)
+        self.convert_to_functional(uav_actor, "uav_actor", create_target_params=True)
+        self.convert_to_functional(bs_actor, "bs_actor", create_target_params=True)
+
+    # ----------------------------------------------------------- networks
+    def _add_network(self, module: TensorDictModule | list[TensorDictModule], name: str) -> None:
+        """Register a critic (a list = independently initialised copies stacked on dim 0)."""
+        if isinstance(module, list):
+            self.convert_to_functional(module, name, expand_dim=len(module),
+                                       create_target_params=True)
+        else:
+            self.convert_to_functional(module, name, create_target_params=True)
+        self._critic_names = (*self._critic_names, name)
+
+    @property
+    def policy(self) -> TensorDictSequential:
+        """Joint decentralised policy (UAV actor then BS actor) sharing this loss's weights.
+
+        Use it as the collector policy (with exploration noise on top).
+        """
+        return self.__dict__["_policy"]
+
+    @property
+    def critic_names(self) -> tuple[str, ...]:
+        """Names of the critic networks (``<name>_params`` / ``target_<name>_params``)."""
+        return self._critic_names
+
+    def actor_parameters(self) -> list[nn.Parameter]:
+        """Online parameters of both actors (for the actor optimizer)."""
+        return [*self.uav_actor_params.parameters(), *self.bs_actor_params.parameters()]
+
+    def critic_parameters(self) -> list[nn.Parameter]:
+        """Online parameters of every critic (for the critic optimizer)."""
+        return [p for name in self._critic_names
+                for p in getattr(self, f"{name}_params").parameters()]
+
+    def _call(self, name: str, params: TensorDictBase, td: TensorDictBase) -> TensorDictBase:
+        """Run network ``name`` functionally with ``params`` on ``td`` (in place)."""
+        module = getattr(self, name)
+        with params.to_module(module, preserve_module_state=False):
+            return module(td)
+
+    # ----------------------------------------------------------- actions
+    def _actor_actions(self, uav_obs: Tensor, bs_obs: Tensor, *,
+                       target: bool) -> tuple[Tensor, Tensor]:
+        """``μ(o)`` (online, with gradient) or ``μ'(o)`` (target) for both groups."""
+        out = []
+        for name, obs in (("uav_actor", uav_obs), ("bs_actor", bs_obs)):
+            module = getattr(self, name)
+            params = getattr(self, f"target_{name}_params" if target else f"{name}_params")
+            td = TensorDict({module.in_keys[0]: obs}, batch_size=obs.shape[:-2])
+            out.append(self._call(name, params, td).get(module.out_keys[0]))
+        return out[0], out[1]
+
+    def online_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
+        """``(μ_uav(o) [N,M,A_U], μ_bs(o) [N,1,A_B])`` from the batch's observations, with grad."""
+        k = self.tensor_keys
+        return self._actor_actions(tensordict.get(k.uav_observation).detach(),
+                                   tensordict.get(k.bs_observation).detach(), target=False)
+
+    def target_policy_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
+        """``μ'(o')`` for both groups, from the next observations, without grad."""
+        k = self.tensor_keys
+        with torch.no_grad():
+            return self._actor_actions(tensordict.get(_next(k.uav_observation)),
+                                       tensordict.get(_next(k.bs_observation)), target=True)
+
+    def batch_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
+        """Replayed ``(uav [N,M,A_U], bs [N,1,A_B])`` actions, detached."""
+        k = self.tensor_keys
+        return (tensordict.get(k.uav_action).detach(), tensordict.get(k.bs_action).detach())
+
+    def _reward_terminated(self, tensordict: TensorDictBase, group: str) -> tuple[Tensor, Tensor]:
+        k = self.tensor_keys
+        reward = tensordict.get(_next(getattr(k, f"{group}_reward")))
+        terminated = tensordict.get(_next(getattr(k, f"{group}_terminated")))
+        return reward, terminated.reshape(reward.shape)
+
+    # ----------------------------------------------------------- loss API
+    def critic_loss(self, tensordict: TensorDictBase) -> TensorDict:
+        """Critic loss ``"loss_critic"`` and its parts; gradients reach critics only."""
+        raise NotImplementedError
+
+    def actor_loss(self, tensordict: TensorDictBase) -> TensorDict:
+        """Actor loss ``"loss_actor"`` and its parts; gradients reach actors only."""
+        raise NotImplementedError
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDict:
+        """Both losses: a ``TensorDict`` with ``loss_critic``, ``loss_actor`` and diagnostics."""
+        out = self.critic_loss(tensordict)
+        out.update(self.actor_loss(tensordict))
+        return out
+
+    @property
+    def in_keys(self) -> list[NestedKey]:
+        """Every batch entry the loss reads."""
+        k = self.tensor_keys
+        root = [k.uav_observation, k.uav_action, k.bs_observation, k.bs_action, k.state]
+        nxt = [_next(key) for key in (k.uav_observation, k.bs_observation, k.state, k.uav_reward,
+                                       k.bs_reward, k.uav_terminated, k.bs_terminated)]
+        return [unravel_key(key) for key in root] + nxt
+
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        """No TorchRL value estimator: targets are built in the loss from ``tensor_keys``."""
+
+    def make_value_estimator(self, value_type: ValueEstimators | None = None, *,
+                             gamma: float | None = None, **hyperparams) -> "TwoGroupLoss":
+        """Only TD(0) is supported (built in-loss); ``gamma`` may be changed here."""
+        if value_type not in (None, ValueEstimators.TD0) or hyperparams:
+            raise NotImplementedError(
+                f"{type(self).__name__} builds TD(0) targets itself; got {value_type}, "
+                f"{sorted(hyperparams)}")
+        if gamma is not None:
+            self.gamma = float(gamma)
+        return self
+
+
+def squared_error_per_agent(pred: Tensor, target: Tensor) -> Tensor:
+    """``Σ_agents mean_N (pred − y)²`` for ``[N, n, 1]`` tensors.
+
+    Summing over agents (not averaging) gives every agent's critic exactly the
+    gradient of its own MSE, whatever the number of agents.
+    """
+    return (pred - target.detach()).pow(2).mean(0).sum()
+
+
+def fake_batch(env_cfg: EnvConfig, batch_size: int, *, generator: torch.Generator | None = None,
+               terminated: Tensor | None = None, truncated: Tensor | None = None) -> TensorDict:
+    """A synthetic replay batch ``[N]`` with every SPEC §9 key the losses read.
+
+    Observations and state are standard normal, actions uniform in [-1, 1],
+    rewards standard normal. For tests and shape checks, not for training.
+
+    Args:
+        env_cfg: sizes (M, O_U, A_U, O_B, A_B, S).
+        batch_size: N.
+        generator: RNG for reproducible draws.
+        terminated, truncated: ``[N]`` bool flags (default all False); ``done`` is
+            their OR; the per-group copies are broadcast from them.
+    """
+    n, m = batch_size, env_cfg.num_uavs
+
+    def randn(*shape: int) -> Tensor:
+        return torch.randn(*shape, generator=generator)
+
+    def uniform(*shape: int) -> Tensor:
+        return torch.rand(*shape, generator=generator) * 2.0 - 1.0
+
+    term = torch.zeros(n, dtype=torch.bool) if terminated is None else terminated.bool()
+    trunc = torch.zeros(n, dtype=torch.bool) if truncated is None else truncated.bool()
+    flags = {"terminated": term, "truncated": trunc, "done": term | trunc}
+    data: dict = {
+        ("uav", "observation"): randn(n, m, env_cfg.uav_obs_dim),
+        ("uav", "action"): uniform(n, m, env_cfg.uav_action_dim),
+        ("bs", "observation"): randn(n, 1, env_cfg.bs_obs_dim),
+        ("bs", "action"): uniform(n, 1, env_cfg.bs_action_dim),
+        "state": randn(n, env_cfg.state_dim),
+        ("next", "uav", "observation"): randn(n, m, env_cfg.uav_obs_dim),
+        ("next", "bs", "observation"): randn(n, 1, env_cfg.bs_obs_dim),
+        ("next", "state"): randn(n, env_cfg.state_dim),
+        ("next", "uav", "reward"): randn(n, m, 1),
+        ("next", "bs", "reward"): randn(n, 1, 1),
+    }
+    for name, flag in flags.items():
+        data[("next", name)] = flag[:, None].clone()
+        data[("next", "uav", name)] = flag[:, None, None].expand(n, m, 1).clone()
+        data[("next", "bs", name)] = flag[:, None, None].clone()
+    return TensorDict(data, batch_size=[n])

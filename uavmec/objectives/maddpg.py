@@ -1,0 +1,149 @@
+"""MADDPG (Lowe et al. 2017) for the UAV and BS groups (SPEC §10, the baseline).
+
+Agent ``i`` (M UAVs, then the BS) has an actor ``μ_i(o_i)`` and a centralised
+critic ``Q_i(s, a_1..a_N)`` trained on its own reward (UAV ``r_m``, BS ``r_g``):
+
+* critic: ``y_i = r_i + γ·(1 − terminated_i)·Q'_i(s', μ'(o'))``,
+  loss ``Σ_i mean_N (Q_i(s, a) − y_i)²``;
+* actor: ``Σ_i mean_N −Q_i(s, a_{−i}, μ_i(o_i))``, the other agents' actions taken
+  from the batch, critic parameters detached (the critics get no actor gradient).
+
+All M UAV critics are one ``MultiAgentMLP(share_params=False)``: row ``i`` of its
+input is agent ``i``'s own ``(s, joint action)``.
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictParams
+from torch import Tensor
+
+from uavmec.env.config import EnvConfig
+from uavmec.models import NetworkConfig, make_actors, make_central_critic
+from uavmec.objectives.common import (
+    TwoGroupLoss,
+    _next,
+    flat_joint_action,
+    per_agent_joint_actions,
+    squared_error_per_agent,
+    td0_target,
+)
+
+
+class MADDPGLoss(TwoGroupLoss):
+    """MADDPG losses for M UAV agents and one BS agent.
+
+    Args (keyword-only):
+        uav_actor: ``("uav","observation") -> ("uav","action")``, M stacked MLPs.
+        bs_actor: ``("bs","observation") -> ("bs","action")``.
+        uav_critic: centralised critics of the UAVs (:func:`~uavmec.models.make_central_critic`).
+        bs_critic: centralised critic of the BS.
+        gamma: discount per slot.
+
+    Examples:
+        >>> cfg = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
+        >>> loss = MADDPGLoss.from_config(cfg, net=NetworkConfig.preset("quick"))
+        >>> sorted(loss.critic_names)
+        ['bs_critic', 'uav_critic']
+    """
+
+    uav_critic: TensorDictModule
+    uav_critic_params: TensorDictParams
+    target_uav_critic_params: TensorDictParams
+    bs_critic: TensorDictModule
+    bs_critic_params: TensorDictParams
+    target_bs_critic_params: TensorDictParams
+
+    def __init__(self, *, uav_actor: TensorDictModule, bs_actor: TensorDictModule,
+                 uav_critic: TensorDictModule, bs_critic: TensorDictModule,
+                 gamma: float = 0.99) -> None:
+        super().__init__(uav_actor=uav_actor, bs_actor=bs_actor, gamma=gamma)
+        self._add_network(uav_critic, "uav_critic")
+        self._add_network(bs_critic, "bs_critic")
+
+    @classmethod
+    def from_config(cls, env_cfg: EnvConfig, *, net: NetworkConfig, gamma: float = 0.99,
+                    device: torch.device | str | None = None) -> "MADDPGLoss":
+        """Build fresh networks sized for ``env_cfg`` and wrap them."""
+        uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device)
+        return cls(uav_actor=uav_actor, bs_actor=bs_actor,
+                   uav_critic=make_central_critic(env_cfg, "uav", net=net, device=device),
+                   bs_critic=make_central_critic(env_cfg, "bs", net=net, device=device),
+                   gamma=gamma)
+
+    # ----------------------------------------------------------- critics
+    def central_q(self, group: str, params: TensorDictBase, state: Tensor,
+                  joint: Tensor) -> Tensor:
+        """``Q_i(s, joint_i)`` for every agent ``i`` of ``group``.
+
+        Args:
+            group: ``"uav"`` or ``"bs"``.
+            params: online, detached or target params of ``<group>_critic``.
+            state: ``[N, S]``.
+            joint: ``[N, n, A_all]``, row ``i`` for agent ``i`` (``n = M`` or 1).
+
+        Returns:
+            ``[N, n, 1]``.
+        """
+        name = f"{group}_critic"
+        module = getattr(self, name)
+        n = joint.shape[-2]
+        state_rows = state.unsqueeze(-2).expand(*state.shape[:-1], n, state.shape[-1])
+        td = TensorDict({module.in_keys[0]: state_rows, module.in_keys[1]: joint},
+                        batch_size=state.shape[:-1])
+        return self._call(name, params, td).get(module.out_keys[0])
+
+    def target_values(self, tensordict: TensorDictBase) -> dict[str, Tensor]:
+        """TD(0) targets ``y_i`` per group, ``{"uav": [N,M,1], "bs": [N,1,1]}`` (no grad)."""
+        k = self.tensor_keys
+        with torch.no_grad():
+            uav_next, bs_next = self.target_policy_actions(tensordict)
+            joint_next = flat_joint_action(uav_next, bs_next)
+            next_state = tensordict.get(_next(k.state))
+            out = {}
+            for group, n in (("uav", uav_next.shape[-2]), ("bs", 1)):
+                rows = joint_next.unsqueeze(-2).expand(*joint_next.shape[:-1], n,
+                                                       joint_next.shape[-1])
+                q_next = self.central_q(group, getattr(self, f"target_{group}_critic_params"),
+                                        next_state, rows)
+                reward, terminated = self._reward_terminated(tensordict, group)
+                out[group] = td0_target(reward, terminated, q_next, self.gamma)
+        return out
+
+    def critic_loss(self, tensordict: TensorDictBase) -> TensorDict:
+        """``loss_critic = loss_critic_uav + loss_critic_bs``, each ``Σ_i mean_N (Q_i − y_i)²``."""
+        targets = self.target_values(tensordict)
+        uav_a, bs_a = self.batch_actions(tensordict)
+        joint = flat_joint_action(uav_a, bs_a)
+        state = tensordict.get(self.tensor_keys.state).detach()
+        out: dict[str, Tensor] = {}
+        for group, n in (("uav", uav_a.shape[-2]), ("bs", 1)):
+            rows = joint.unsqueeze(-2).expand(*joint.shape[:-1], n, joint.shape[-1])
+            q = self.central_q(group, getattr(self, f"{group}_critic_params"), state, rows)
+            out[f"loss_critic_{group}"] = squared_error_per_agent(q, targets[group])
+            out[f"pred_value_{group}"] = q.detach().mean()
+            out[f"target_value_{group}"] = targets[group].mean()
+        out["loss_critic"] = out["loss_critic_uav"] + out["loss_critic_bs"]
+        return TensorDict(out, batch_size=[])
+
+    # ----------------------------------------------------------- actors
+    def actor_terms(self, tensordict: TensorDictBase) -> dict[str, Tensor]:
+        """``Q_i(s, a_{−i}, μ_i(o_i))`` with detached critic params: ``{"uav": [N,M,1], "bs": [N,1,1]}``."""
+        uav_pi, bs_pi = self.online_actions(tensordict)
+        uav_a, bs_a = self.batch_actions(tensordict)
+        rows = per_agent_joint_actions(uav_a, bs_a, uav_pi, bs_pi)   # [N, M+1, A_all]
+        m = uav_a.shape[-2]
+        state = tensordict.get(self.tensor_keys.state).detach()
+        return {
+            "uav": self.central_q("uav", self.uav_critic_params.detach(), state, rows[..., :m, :]),
+            "bs": self.central_q("bs", self.bs_critic_params.detach(), state, rows[..., m:, :]),
+        }
+
+    def actor_loss(self, tensordict: TensorDictBase) -> TensorDict:
+        """``loss_actor = Σ_i mean_N −Q_i(s, a_{−i}, μ_i(o_i))`` over UAVs and the BS."""
+        terms = self.actor_terms(tensordict)
+        loss_uav = -terms["uav"].mean(0).sum()
+        loss_bs = -terms["bs"].mean(0).sum()
+        return TensorDict({"loss_actor": loss_uav + loss_bs, "loss_actor_uav": loss_uav,
+                           "loss_actor_bs": loss_bs}, batch_size=[])

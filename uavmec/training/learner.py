@@ -1,0 +1,204 @@
+"""The update step: optimizers, policy delay, soft target updates, federation.
+
+One :class:`Learner` owns one loss module (:class:`~uavmec.objectives.MADDPGLoss`
+or :class:`~uavmec.objectives.FRLLoss`). Each :meth:`Learner.update` call on a
+replay batch does
+
+1. one critic step (Adam, lr 1e-3 by default);
+2. every ``policy_delay`` critic steps (FRL 2, MADDPG 1): one actor step
+   (Adam, lr 1e-4), then a soft update ``θ' ← (1 − τ)·θ' + τ·θ`` of **all**
+   targets (``torchrl.objectives.SoftUpdate``);
+3. every ``federation_every`` actor steps (FRL only, default 10): one synchronous
+   federation round of the online UAV actors (:mod:`uavmec.objectives.federation`).
+
+:meth:`Learner.state_dict` covers networks, targets, both optimizers and the
+counters, so a run can be checkpointed and resumed exactly.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictSequential
+from torchrl.objectives import SoftUpdate
+
+from uavmec.env.config import EnvConfig
+from uavmec.models import NetworkConfig
+from uavmec.objectives import FRLLoss, MADDPGLoss, TwoGroupLoss
+from uavmec.objectives.federation import Federation
+
+ALGOS: tuple[str, ...] = ("frl", "maddpg")
+"""Algorithms :func:`make_learner` builds."""
+
+
+class Learner:
+    """Optimizers and update schedule around one loss module.
+
+    Args:
+        loss: the loss module (its networks are trained in place).
+
+    Keyword Args:
+        critic_lr: Adam learning rate of every critic.
+        actor_lr: Adam learning rate of both actors.
+        tau: soft target update rate per actor step.
+        policy_delay: critic steps per actor step (d ≥ 1).
+        federation: rounds of UAV-actor mixing, or ``None`` for none.
+        max_grad_norm: clip each optimizer's gradient to this global 2-norm; ``None`` = off.
+
+    Examples:
+        >>> cfg = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
+        >>> learner = make_learner("frl", cfg, net=NetworkConfig.preset("quick"))
+        >>> learner.policy_delay, learner.federation.every
+        (2, 10)
+    """
+
+    def __init__(self, loss: TwoGroupLoss, *, critic_lr: float = 1e-3, actor_lr: float = 1e-4,
+                 tau: float = 5e-4, policy_delay: int = 1, federation: Federation | None = None,
+                 max_grad_norm: float | None = None) -> None:
+        if isinstance(policy_delay, bool) or not isinstance(policy_delay, int) or policy_delay < 1:
+            raise ValueError(f"policy_delay must be an integer ≥ 1, got {policy_delay!r}")
+        if not 0.0 < tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1], got {tau}")
+        if max_grad_norm is not None and max_grad_norm <= 0:
+            raise ValueError(f"max_grad_norm must be > 0 or None, got {max_grad_norm}")
+        self.loss = loss
+        self.policy_delay = policy_delay
+        self.federation = federation
+        self.max_grad_norm = max_grad_norm
+        self.tau = float(tau)
+        self.target_updater = SoftUpdate(loss, tau=tau)
+        self.critic_optim = torch.optim.Adam(loss.critic_parameters(), lr=critic_lr)
+        self.actor_optim = torch.optim.Adam(loss.actor_parameters(), lr=actor_lr)
+        self.critic_updates = 0
+        self.actor_updates = 0
+        self.federation_rounds = 0
+
+    @property
+    def policy(self) -> TensorDictSequential:
+        """Joint deterministic policy (UAV then BS actor) for collection, weights shared."""
+        return self.loss.policy
+
+    # ----------------------------------------------------------- one update
+    def _step(self, optim: torch.optim.Optimizer, loss: torch.Tensor) -> float | None:
+        optim.zero_grad(set_to_none=True)
+        loss.backward()
+        norm = None
+        if self.max_grad_norm is not None:
+            params = [p for group in optim.param_groups for p in group["params"]]
+            norm = float(torch.nn.utils.clip_grad_norm_(params, self.max_grad_norm))
+        optim.step()
+        return norm
+
+    def update(self, batch: TensorDictBase) -> dict[str, float]:
+        """One critic step and, when due, actor step + soft update + federation round.
+
+        Args:
+            batch: replay sample with batch size ``[N]`` (SPEC §9 keys, see the loss).
+
+        Returns:
+            Scalar logs: every ``loss_*``/value entry of the losses computed, plus
+            ``actor_updated`` and ``federated`` (0.0 or 1.0) and grad norms if clipped.
+        """
+        logs: dict[str, float] = {}
+        critic_out = self.loss.critic_loss(batch)
+        norm = self._step(self.critic_optim, critic_out["loss_critic"])
+        self.critic_updates += 1
+        logs.update({k: float(v.detach()) for k, v in critic_out.items()})
+        if norm is not None:
+            logs["grad_norm_critic"] = norm
+        logs["actor_updated"] = 0.0
+        logs["federated"] = 0.0
+        if self.critic_updates % self.policy_delay == 0:
+            actor_out = self.loss.actor_loss(batch)
+            norm = self._step(self.actor_optim, actor_out["loss_actor"])
+            self.actor_updates += 1
+            self.target_updater.step()
+            logs.update({k: float(v.detach()) for k, v in actor_out.items()})
+            logs["actor_updated"] = 1.0
+            if norm is not None:
+                logs["grad_norm_actor"] = norm
+            if self.federation is not None and self.federation.due(self.actor_updates):
+                self.federation(self.loss.uav_actor_params)
+                self.federation_rounds += 1
+                logs["federated"] = 1.0
+        return logs
+
+    # ----------------------------------------------------------- checkpoints
+    def counters(self) -> dict[str, int]:
+        """``critic_updates``, ``actor_updates``, ``federation_rounds``."""
+        return {"critic_updates": self.critic_updates, "actor_updates": self.actor_updates,
+                "federation_rounds": self.federation_rounds}
+
+    def state_dict(self) -> dict[str, Any]:
+        """Networks and targets (the loss), both optimizers, the updater and the counters."""
+        return {"loss": self.loss.state_dict(), "critic_optim": self.critic_optim.state_dict(),
+                "actor_optim": self.actor_optim.state_dict(),
+                "target_updater": self.target_updater.state_dict(), "counters": self.counters()}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`state_dict` in place (optimizers keep their parameter references)."""
+        self.loss.load_state_dict(state["loss"])
+        self.critic_optim.load_state_dict(state["critic_optim"])
+        self.actor_optim.load_state_dict(state["actor_optim"])
+        self.target_updater.load_state_dict(state["target_updater"])
+        counters = state["counters"]
+        self.critic_updates = int(counters["critic_updates"])
+        self.actor_updates = int(counters["actor_updates"])
+        self.federation_rounds = int(counters["federation_rounds"])
+
+
+_COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
+           "max_grad_norm": None, "device": None, "seed": None}
+_DEFAULTS: dict[str, dict[str, Any]] = {
+    "maddpg": {**_COMMON, "policy_delay": 1},
+    "frl": {**_COMMON, "policy_delay": 2, "federation_every": 10, "federation_weight": 0.5,
+            "policy_noise": 0.2, "noise_clip": 0.5, "use_local_critics": True,
+            "twin_global": True},
+}
+"""Hyper-parameters each algorithm accepts, with defaults (SPEC §10)."""
+
+
+def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Mapping[str, Any],
+                 **hyper: Any) -> Learner:
+    """Build fresh networks, the loss and a :class:`Learner` for ``algo`` ∈ {"frl", "maddpg"}.
+
+    Args:
+        algo: ``"frl"`` or ``"maddpg"``.
+        env_cfg: environment config (sizes of observations, actions and state).
+        net: hidden sizes (a :class:`NetworkConfig`, a preset name, or a mapping).
+        **hyper: see ``_DEFAULTS[algo]``; ``federation_every=None`` (FRL) disables
+            federation; ``seed`` makes the network initialisation reproducible
+            without touching the global RNG. Unknown keys are refused by name.
+    """
+    if algo not in _DEFAULTS:
+        raise ValueError(f"unknown algo {algo!r}; choices: {', '.join(ALGOS)}")
+    unknown = sorted(set(hyper) - set(_DEFAULTS[algo]))
+    if unknown:
+        raise ValueError(f"unknown hyper-parameter {unknown[0]!r} for algo {algo!r}; "
+                         f"valid: {', '.join(sorted(_DEFAULTS[algo]))}")
+    hp = {**_DEFAULTS[algo], **hyper}
+    if isinstance(net, str):
+        net = NetworkConfig.preset(net)
+    elif not isinstance(net, NetworkConfig):
+        net = NetworkConfig.from_dict(net)
+    with torch.random.fork_rng(devices=[], enabled=hp["seed"] is not None):
+        if hp["seed"] is not None:
+            torch.manual_seed(int(hp["seed"]))
+        if algo == "maddpg":
+            loss: TwoGroupLoss = MADDPGLoss.from_config(env_cfg, net=net, gamma=hp["gamma"],
+                                                        device=hp["device"])
+        else:
+            loss = FRLLoss.from_config(env_cfg, net=net, gamma=hp["gamma"],
+                                       use_local_critics=hp["use_local_critics"],
+                                       twin_global=hp["twin_global"],
+                                       policy_noise=hp["policy_noise"],
+                                       noise_clip=hp["noise_clip"], device=hp["device"])
+    federation = None
+    if algo == "frl" and hp["federation_every"] is not None:
+        federation = Federation(num_agents=env_cfg.num_uavs, weight=hp["federation_weight"],
+                                every=int(hp["federation_every"]))
+    return Learner(loss, critic_lr=hp["critic_lr"], actor_lr=hp["actor_lr"], tau=hp["tau"],
+                   policy_delay=int(hp["policy_delay"]), federation=federation,
+                   max_grad_norm=hp["max_grad_norm"])
