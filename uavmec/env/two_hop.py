@@ -40,6 +40,8 @@ class TwoHopAoIEnv(EnvBase):
         seed: RNG seed; ``None`` draws one from torch's global RNG.
         device: torch device.
         validate_actions: check action shapes and finiteness every step (a host sync on CUDA).
+        compile: ``torch.compile`` the slot simulation (faster for large batches; the
+            first steps pay the compilation).
 
     Examples:
         >>> from uavmec import make_env
@@ -53,7 +55,7 @@ class TwoHopAoIEnv(EnvBase):
 
     def __init__(self, cfg: EnvConfig, *, batch_size: tuple[int, ...] | int | torch.Size = (),
                  seed: int | None = None, device: str | torch.device = "cpu",
-                 validate_actions: bool = True) -> None:
+                 validate_actions: bool = True, compile: bool = False) -> None:
         if isinstance(batch_size, int):
             batch_size = (batch_size,)
         super().__init__(device=device, batch_size=torch.Size(batch_size))
@@ -69,6 +71,9 @@ class TwoHopAoIEnv(EnvBase):
         self._set_seed(seed)
         self._state: EnvState | None = None
         self._info: dict[str, Tensor] | None = None
+        self._compiled = bool(compile)
+        self._simulate = torch.compile(self.simulate_slot, dynamic=False) if compile \
+            else self.simulate_slot
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:
@@ -129,10 +134,14 @@ class TwoHopAoIEnv(EnvBase):
         return lo + (hi - lo) * u
 
     def _draw_tasks(self, shape: tuple[int, ...]) -> tuple[Tensor, Tensor]:
-        lo, hi = self.cfg.task_data_kb
-        data = self._uniform(shape, lo * KB_BITS, hi * KB_BITS)
-        lo, hi = self.cfg.task_cycles
-        return data, self._uniform(shape, lo, hi)
+        u = torch.rand((*shape, 2), generator=self.rng, device=self.device, dtype=self.dtype)
+        return self._tasks_from_uniform(u)
+
+    def _tasks_from_uniform(self, u: Tensor) -> tuple[Tensor, Tensor]:
+        """D_k ~ U[task_data_kb]·8192 bits and C_k ~ U[task_cycles] from uniforms ``[..., 2]``."""
+        (d_lo, d_hi), (c_lo, c_hi) = self.cfg.task_data_kb, self.cfg.task_cycles
+        data = d_lo * KB_BITS + (d_hi - d_lo) * KB_BITS * u[..., 0]
+        return data, c_lo + (c_hi - c_lo) * u[..., 1]
 
     def _draw_uavs(self) -> Tensor:
         """UAV start positions, uniform, redrawn per env until all pairs ≥ D_min apart."""
@@ -240,25 +249,44 @@ class TwoHopAoIEnv(EnvBase):
         bs_a = tensordict.get(("bs", "action"))
         if self.validate_actions:
             self._check_actions(uav_a, bs_a)
-        state, info = self.simulate_slot(self._state, uav_a.to(self.dtype), bs_a.to(self.dtype))
+        randomness = self.draw_slot_randomness()
+        state, info = self._simulate(self._state, uav_a.to(self.dtype), bs_a.to(self.dtype),
+                                     randomness)
         self._state, self._info = state, info
         out = self._observe(state, info, reward=True)
         truncated = (state.t >= self.cfg.episode_slots).unsqueeze(-1)
         self._write_done(out, torch.zeros_like(truncated), truncated)
         return out
 
-    def simulate_slot(self, s: EnvState, uav_a: Tensor, bs_a: Tensor
+    def draw_slot_randomness(self) -> tuple[Tensor, Tensor]:
+        """Uniform draws one slot consumes: fading ``[*B, M, L]``, new tasks ``[*B, K, 2]``."""
+        c, bs = self.cfg, tuple(self.batch_size)
+        kw = {"generator": self.rng, "device": self.device, "dtype": self.dtype}
+        fade_u = (torch.rand((*bs, c.num_uavs, c.hop2_subcarriers), **kw) if c.fading
+                  else torch.zeros((*bs, c.num_uavs, c.hop2_subcarriers), device=self.device,
+                                   dtype=self.dtype))
+        return fade_u, torch.rand((*bs, c.num_devices, 2), **kw)
+
+    def simulate_slot(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
+                      randomness: tuple[Tensor, Tensor] | None = None
                       ) -> tuple[EnvState, dict[str, Tensor]]:
         """Advance every environment by one slot (SPEC §9 "Order of one step").
+
+        A pure function of its inputs: the RNG is consumed only by
+        :meth:`draw_slot_randomness` (so the slot can be ``torch.compile``d).
 
         Args:
             s: state at the start of slot t.
             uav_a: ``[*B, M, 2+K+1+L+1]`` raw UAV actions in [−1, 1].
             bs_a: ``[*B, 1, M·L+M]`` raw BS action in [−1, 1].
+            randomness: from :meth:`draw_slot_randomness`; drawn here if None.
 
         Returns:
             The state at the start of slot t+1 and this step's info tensors.
         """
+        if randomness is None:
+            randomness = self.draw_slot_randomness()
+        fade_u, task_u = randomness
         c = self.cfg
         m, k, l_ = c.num_uavs, c.num_devices, c.hop2_subcarriers
         uav_a = uav_a.clamp(-1.0, 1.0)
@@ -274,7 +302,8 @@ class TwoHopAoIEnv(EnvBase):
 
         # 1. move the UAVs
         uav_xy, blocked = move_uavs(s.uav_xy, move, max_step=c.max_step_m, area=c.area_m,
-                                    min_separation=c.min_separation_m)
+                                    min_separation=c.min_separation_m,
+                                    early_exit=not self._compiled)
         uav_vel = (uav_xy - s.uav_xy) / c.max_step_m
 
         # 2. hop-1 eligibility and matching with the new positions
@@ -296,10 +325,9 @@ class TwoHopAoIEnv(EnvBase):
         holders = (owner_hot & holding.unsqueeze(-2)).any(-1)
         alloc = allocate_subcarriers(bs_score, holders, noma_users=c.noma_users)
         if c.fading:
-            u = torch.rand(alloc.shape, generator=self.rng, device=self.device, dtype=self.dtype)
-            fade = -torch.log1p(-u)  # Exp(1)
+            fade = -torch.log1p(-fade_u)  # X ~ Exp(1)
         else:
-            fade = torch.ones(alloc.shape, dtype=self.dtype, device=self.device)
+            fade = torch.ones_like(fade_u)
         dist2 = uav_bs_distance(uav_xy, altitude=c.uav_altitude_m, bs_xy=self._bs_xy,
                                 bs_height=c.bs_height_m)
         gain2 = channel_gain(dist2, fade, beta0=c.beta0)
@@ -346,7 +374,7 @@ class TwoHopAoIEnv(EnvBase):
         upload_gen = torch.where(uploaded, s.gen_slot, s.upload_gen)
         deliver_gen = torch.where(delivered, s.gen_slot, s.deliver_gen)
         # delivered tasks are replaced by new tasks generated at t+1
-        new_data, new_cycles = self._draw_tasks(tuple(remaining.shape))
+        new_data, new_cycles = self._tasks_from_uniform(task_u)
         stage = torch.where(delivered, torch.zeros_like(stage), stage)
         data_bits = torch.where(delivered, new_data, s.data_bits)
         cycles = torch.where(delivered, new_cycles, s.cycles)

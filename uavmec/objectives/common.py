@@ -233,12 +233,19 @@ class TwoGroupLoss(LossModule):
 
 
 def squared_error_per_agent(pred: Tensor, target: Tensor) -> Tensor:
-    """``Σ_agents mean_N (pred − y)²`` for ``[N, n, 1]`` tensors.
+    """``Σ_agents mean_N (pred − y)²`` for ``[*N, n, 1]`` tensors.
 
     Summing over agents (not averaging) gives every agent's critic exactly the
     gradient of its own MSE, whatever the number of agents.
     """
-    return (pred - target.detach()).pow(2).mean(0).sum()
+    return agent_sum_of_means((pred - target.detach()).pow(2))
+
+
+def agent_sum_of_means(values: Tensor) -> Tensor:
+    """``[*N, n, 1]`` or ``[*N, n]`` -> scalar: mean over the batch dims ``*N``, sum over agents."""
+    if values.shape[-1] == 1 and values.ndim >= 3:
+        values = values.squeeze(-1)
+    return values.flatten(0, -2).mean(0).sum()
 
 
 def fake_batch(env_cfg: EnvConfig, batch_size: int, *, generator: torch.Generator | None = None,

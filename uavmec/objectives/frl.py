@@ -29,6 +29,7 @@ from uavmec.models import NetworkConfig, make_actors, make_global_critic, make_l
 from uavmec.objectives.common import (
     TwoGroupLoss,
     _next,
+    agent_sum_of_means,
     flat_joint_action,
     per_agent_joint_actions,
     squared_error_per_agent,
@@ -182,7 +183,7 @@ class FRLLoss(TwoGroupLoss):
         q = torch.stack([self.global_q(p, state, joint)
                          for p in self.global_critic_params.unbind(0)])   # [J, N, 1]
         out: dict[str, Tensor] = {
-            "loss_global": (q - y_g).pow(2).mean(1).sum(),
+            "loss_global": (q - y_g).pow(2).flatten(1).mean(1).sum(),
             "pred_value_global": q.detach().mean(),
             "target_value_global": y_g.mean(),
         }
@@ -224,10 +225,10 @@ class FRLLoss(TwoGroupLoss):
     def actor_loss(self, tensordict: TensorDictBase) -> TensorDict:
         """``loss_actor = Σ_i mean_N [−Q^g_1(s, a_{−i}, μ_i(o_i)) − Q_i(o_i, μ_i(o_i))]``."""
         terms = self.actor_terms(tensordict)
-        out = {"loss_actor_global": -terms["global"].mean(0).sum()}
+        out = {"loss_actor_global": -agent_sum_of_means(terms["global"])}
         total = out["loss_actor_global"]
         if "local" in terms:
-            out["loss_actor_local"] = -terms["local"].mean(0).sum()
+            out["loss_actor_local"] = -agent_sum_of_means(terms["local"])
             total = total + out["loss_actor_local"]
         out["loss_actor"] = total
         return TensorDict(out, batch_size=[])

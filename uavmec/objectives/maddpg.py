@@ -24,6 +24,7 @@ from uavmec.models import NetworkConfig, make_actors, make_central_critic
 from uavmec.objectives.common import (
     TwoGroupLoss,
     _next,
+    agent_sum_of_means,
     flat_joint_action,
     per_agent_joint_actions,
     squared_error_per_agent,
@@ -143,7 +144,7 @@ class MADDPGLoss(TwoGroupLoss):
     def actor_loss(self, tensordict: TensorDictBase) -> TensorDict:
         """``loss_actor = Σ_i mean_N −Q_i(s, a_{−i}, μ_i(o_i))`` over UAVs and the BS."""
         terms = self.actor_terms(tensordict)
-        loss_uav = -terms["uav"].mean(0).sum()
-        loss_bs = -terms["bs"].mean(0).sum()
+        loss_uav = -agent_sum_of_means(terms["uav"])
+        loss_bs = -agent_sum_of_means(terms["bs"])
         return TensorDict({"loss_actor": loss_uav + loss_bs, "loss_actor_uav": loss_uav,
                            "loss_actor_bs": loss_bs}, batch_size=[])

@@ -1,0 +1,149 @@
+"""The update step (uavmec.training.learner): schedule, soft updates, checkpoints, factory."""
+
+from __future__ import annotations
+
+import copy
+import io
+
+import pytest
+import torch
+
+from uavmec.env.config import EnvConfig
+from uavmec.models import NetworkConfig
+from uavmec.objectives import FRLLoss, MADDPGLoss, fake_batch
+from uavmec.training.learner import ALGOS, Learner, make_learner
+
+CFG = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
+NET = NetworkConfig(actor_hidden=(32, 32), local_critic_hidden=(32,), global_critic_hidden=(32,))
+
+
+def _batch(seed: int = 0, n: int = 8):
+    return fake_batch(CFG, n, generator=torch.Generator().manual_seed(seed))
+
+
+def _max_abs(td) -> float:
+    return max(float(v.abs().max()) for v in td.values(True, True))
+
+
+def test_factory_defaults() -> None:
+    frl = make_learner("frl", CFG, net=NET)
+    assert isinstance(frl.loss, FRLLoss) and frl.policy_delay == 2
+    assert frl.federation is not None and frl.federation.every == 10
+    torch.testing.assert_close(frl.federation.omega.diagonal(), torch.full((3,), 0.5))
+    assert frl.critic_optim.param_groups[0]["lr"] == 1e-3
+    assert frl.actor_optim.param_groups[0]["lr"] == 1e-4
+    mad = make_learner("maddpg", CFG, net="quick")
+    assert isinstance(mad.loss, MADDPGLoss) and mad.policy_delay == 1 and mad.federation is None
+    assert make_learner("frl", CFG, net=NET, federation_every=None).federation is None
+    assert set(ALGOS) == {"frl", "maddpg"}
+
+
+def test_unknown_algo_and_hyper_are_refused() -> None:
+    with pytest.raises(ValueError, match="nonexistent") as err:
+        make_learner("nonexistent", CFG, net=NET)
+    assert "frl" in str(err.value) and "maddpg" in str(err.value)
+    with pytest.raises(ValueError, match="federation_every"):
+        make_learner("maddpg", CFG, net=NET, federation_every=5)
+    with pytest.raises(ValueError, match="learning_rate"):
+        make_learner("frl", CFG, net=NET, learning_rate=1.0)
+    with pytest.raises(ValueError):
+        make_learner("frl", CFG, net=NET, policy_delay=0)
+
+
+def test_policy_delay_counts() -> None:
+    learner = make_learner("frl", CFG, net=NET, seed=0)
+    b = _batch()
+    flags = [learner.update(b)["actor_updated"] for _ in range(4)]
+    assert flags == [0.0, 1.0, 0.0, 1.0]
+    assert learner.counters() == {"critic_updates": 4, "actor_updates": 2, "federation_rounds": 0}
+    mad = make_learner("maddpg", CFG, net=NET, seed=0)
+    for _ in range(4):
+        mad.update(b)
+    assert (mad.critic_updates, mad.actor_updates, mad.federation_rounds) == (4, 4, 0)
+
+
+def test_federation_rounds_every_ef_actor_updates() -> None:
+    learner = make_learner("frl", CFG, net=NET, seed=0, policy_delay=2, federation_every=2)
+    b = _batch()
+    federated = [learner.update(b)["federated"] for _ in range(8)]
+    # actor updates after critic updates 2, 4, 6, 8; rounds after actor updates 2 and 4
+    assert federated == [0, 0, 0, 1, 0, 0, 0, 1]
+    assert learner.counters() == {"critic_updates": 8, "actor_updates": 4, "federation_rounds": 2}
+
+
+def test_soft_update_moves_targets_by_tau() -> None:
+    tau = 0.25
+    learner = make_learner("frl", CFG, net=NET, seed=0, tau=tau, policy_delay=2,
+                           federation_every=None)
+    loss = learner.loss
+    key = ("module", "0", "params", "0", "weight")
+    b = _batch()
+
+    def snap():
+        return {name: (getattr(loss, f"{name}_params").detach().clone(),
+                       getattr(loss, f"target_{name}_params").detach().clone())
+                for name in ("uav_actor", "bs_actor", *loss.critic_names)}
+
+    before = snap()
+    learner.update(b)                       # critic step only: no target moves
+    mid = snap()
+    for name, (_, target) in before.items():
+        assert _max_abs(mid[name][1] - target) == 0, name
+    assert _max_abs(mid["global_critic"][0] - before["global_critic"][0]) > 0
+    learner.update(b)                       # critic + actor step, then soft update
+    after = snap()
+    for name in before:
+        online, target = after[name]
+        expected = (1 - tau) * mid[name][1] + tau * online
+        assert _max_abs(target - expected) < 1e-6, name
+        assert _max_abs(target - mid[name][1]) > 0, name
+    # one leaf by hand
+    theta, theta_t = after["uav_actor"][0].get(key), after["uav_actor"][1].get(key)
+    torch.testing.assert_close(theta_t, 0.75 * mid["uav_actor"][1].get(key) + 0.25 * theta)
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_state_dict_round_trip(algo: str) -> None:
+    hyper = {"policy_noise": 0.0, "federation_every": 2} if algo == "frl" else {}
+    a = make_learner(algo, CFG, net=NET, seed=0, policy_delay=1, **hyper)
+    b = _batch()
+    for i in range(3):
+        a.update(_batch(i))
+    buf = io.BytesIO()
+    torch.save(a.state_dict(), buf)
+    buf.seek(0)
+    fresh = make_learner(algo, CFG, net=NET, seed=123, policy_delay=1, **hyper)
+    fresh.load_state_dict(torch.load(buf, weights_only=False))
+    assert fresh.counters() == a.counters()
+    obs = b.select(("uav", "observation"), ("bs", "observation"))
+    for group in ("uav", "bs"):
+        torch.testing.assert_close(fresh.policy(obs.clone())[group, "action"],
+                                   a.policy(obs.clone())[group, "action"], rtol=0, atol=0)
+    out_a, out_f = a.loss(b), fresh.loss(b)
+    for k in out_a.keys():
+        torch.testing.assert_close(out_f[k], out_a[k], rtol=0, atol=0)
+    for t_a, t_f in zip(a.loss.state_dict().values(), fresh.loss.state_dict().values()):
+        assert torch.equal(t_a, t_f)           # online and target copies
+    # Optimizer state came back too: one more identical update keeps them identical.
+    log_a, log_f = a.update(b), fresh.update(b)
+    assert log_a == log_f
+    for t_a, t_f in zip(a.loss.state_dict().values(), fresh.loss.state_dict().values()):
+        assert torch.equal(t_a, t_f)
+
+
+def test_grad_clipping_reports_norms_and_learner_from_loss() -> None:
+    loss = FRLLoss.from_config(CFG, net=NET)
+    learner = Learner(loss, policy_delay=1, max_grad_norm=1e-3)
+    logs = learner.update(_batch())
+    assert logs["grad_norm_critic"] > 0 and logs["grad_norm_actor"] > 0
+    assert learner.policy is loss.policy
+    assert logs["loss_critic"] == pytest.approx(logs["loss_global"] + logs["loss_local_uav"]
+                                                + logs["loss_local_bs"], rel=1e-5)
+
+
+def test_updates_change_only_what_they_should() -> None:
+    learner = make_learner("maddpg", CFG, net=NET, seed=0)
+    before = copy.deepcopy(learner.loss.state_dict())
+    learner.update(_batch())
+    after = learner.loss.state_dict()
+    assert all(not torch.equal(before[k], after[k]) for k in before)   # d = 1: all move

@@ -1,0 +1,44 @@
+"""Shared command-line plumbing: config errors become one paragraph and exit code 2."""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from typing import Any, Callable
+
+from omegaconf import DictConfig, OmegaConf
+
+from uavmec.env.config import ConfigError, EnvConfig
+
+
+class UsageError(ValueError):
+    """A bad command-line value; the message names the field and its allowed values."""
+
+
+def env_config_from(cfg: DictConfig) -> EnvConfig:
+    """The validated :class:`EnvConfig` of a Hydra ``env`` node."""
+    node = OmegaConf.to_container(cfg.env, resolve=True)
+    try:
+        return EnvConfig.from_dict(node)
+    except ConfigError as err:
+        raise ConfigError(f"env.{err.key}", str(err).split(": ", 1)[1]) from None
+
+
+def refuse_bad_input(main: Callable[[DictConfig], Any]) -> Callable[[DictConfig], Any]:
+    """Wrap a Hydra task so config/usage errors print one paragraph and exit 2, no traceback."""
+
+    @functools.wraps(main)
+    def wrapper(cfg: DictConfig) -> Any:
+        try:
+            return main(cfg)
+        except (ConfigError, UsageError) as err:
+            print(f"error: {err}", file=sys.stderr)
+            sys.exit(2)
+
+    return wrapper
+
+
+def print_last_line(summary: dict[str, Any]) -> None:
+    """The machine-readable last line of a command: one JSON object."""
+    print(json.dumps(summary, sort_keys=True), flush=True)
