@@ -1,0 +1,7 @@
+# MADDPG (SPEC §10, Lowe et al. 2017): a centralised critic per agent on its own reward.
+name: maddpg
+gamma: 0.99
+critic_lr: 1.0e-3
+actor_lr: 1.0e-4
+policy_delay: 1
+max_grad_norm: null

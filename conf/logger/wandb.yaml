@@ -1,0 +1,3 @@
+backend: wandb
+project: uavmec
+mode: offline            # offline | online | disabled

@@ -1,0 +1,273 @@
+"""The training loop: Collector → replay buffer → Learner, with evaluation, logging, checkpoints.
+
+One iteration collects ``num_envs × steps_per_iter`` frames from the batched env
+with the joint actor plus annealed Gaussian noise (σ stepped once per
+iteration), stores them in a ``TensorDictReplayBuffer`` (``LazyTensorStorage``),
+then runs ``updates_per_iter`` learner updates on sampled minibatches. Every
+``checkpoint_every`` iterations the learner, counters, history and RNG are
+written atomically to ``<run_dir>/checkpoints/last.pt``; ``resume=True`` picks
+up from there (the replay buffer is not checkpointed — it is refilled by
+``warmup_iters`` fresh iterations before updates restart; see docs/training.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictSequential
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.modules import AdditiveGaussianModule
+
+from uavmec.cli import UsageError
+from uavmec.env.config import EnvConfig
+from uavmec.env.two_hop import TwoHopAoIEnv
+from uavmec.evaluation import evaluate_policy
+from uavmec.io import atomic_torch_save, atomic_write_json
+from uavmec.training.learner import Learner, make_learner
+
+CHECKPOINT = Path("checkpoints") / "last.pt"
+
+
+@dataclass
+class Profile:
+    """Training schedule and network sizes (``conf/profile/*.yaml``)."""
+
+    name: str
+    net: dict[str, Any]
+    num_envs: int
+    steps_per_iter: int
+    iterations: int
+    warmup_iters: int
+    updates_per_iter: int
+    batch_size: int
+    buffer_size: int
+    tau: float
+    noise: dict[str, float]
+    eval_every: int
+    eval_episodes: int
+    checkpoint_every: int
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> "Profile":
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise UsageError(f"`profile.{unknown[0]}` is not a profile key; valid keys: "
+                             f"{', '.join(sorted(names))}")
+        missing = sorted(names - set(values))
+        if missing:
+            raise UsageError(f"`profile.{missing[0]}` is missing")
+        p = cls(**dict(values))
+        p.validate()
+        return p
+
+    def validate(self) -> None:
+        for key in ("num_envs", "steps_per_iter", "iterations", "updates_per_iter", "batch_size",
+                    "buffer_size", "eval_every", "eval_episodes", "checkpoint_every"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise UsageError(f"`profile.{key}` must be an integer ≥ 1, got {v!r}")
+        if isinstance(self.warmup_iters, bool) or not isinstance(self.warmup_iters, int) \
+                or self.warmup_iters < 0:
+            raise UsageError(f"`profile.warmup_iters` must be an integer ≥ 0, got "
+                             f"{self.warmup_iters!r}")
+        if not 0.0 < float(self.tau) <= 1.0:
+            raise UsageError(f"`profile.tau` must be in (0, 1], got {self.tau}")
+        s0, s1 = float(self.noise.get("sigma_init", -1)), float(self.noise.get("sigma_end", -1))
+        if not (0.0 <= s1 <= s0):
+            raise UsageError(f"`profile.noise` needs 0 ≤ sigma_end ≤ sigma_init, got {self.noise}")
+
+
+def _explorer(env: TwoHopAoIEnv, policy: TensorDictSequential, profile: Profile
+              ) -> tuple[TensorDictSequential, list[AdditiveGaussianModule]]:
+    noises = [AdditiveGaussianModule(spec=env.full_action_spec_unbatched[group, "action"],
+                                     sigma_init=float(profile.noise["sigma_init"]),
+                                     sigma_end=float(profile.noise["sigma_end"]),
+                                     annealing_num_steps=profile.iterations,
+                                     action_key=(group, "action"))
+              for group in ("uav", "bs")]
+    return TensorDictSequential(policy, *noises), noises
+
+
+class EpisodeTracker:
+    """Per-env running returns; one record per completed batch of parallel episodes."""
+
+    def __init__(self, num_envs: int) -> None:
+        self.uav = torch.zeros(num_envs)
+        self.bs = torch.zeros(num_envs)
+        self.completed = 0
+
+    def update(self, batch: TensorDictBase, frames: int) -> list[dict[str, float]]:
+        r_uav = batch["next", "uav", "reward"].mean((-2, -1)).cpu()  # [B, T], mean over UAVs
+        r_bs = batch["next", "bs", "reward"].reshape(r_uav.shape).cpu()
+        done = batch["next", "done"].reshape(r_uav.shape).cpu()
+        out = []
+        for t in range(r_uav.shape[1]):
+            self.uav += r_uav[:, t]
+            self.bs += r_bs[:, t]
+            d = done[:, t]
+            if d.any():
+                self.completed += int(d.sum())
+                out.append({"episodes": self.completed, "frames": frames,
+                            "uav": float(self.uav[d].mean()), "bs": float(self.bs[d].mean())})
+                self.uav[d] = 0.0
+                self.bs[d] = 0.0
+        return out
+
+
+def _make_logger(logger_cfg: Mapping[str, Any], run_dir: Path, exp_name: str):
+    from torchrl.record.loggers import get_logger
+
+    backend = str(logger_cfg.get("backend", "csv"))
+    if backend in ("none", ""):
+        return None
+    if backend not in ("csv", "wandb", "tensorboard"):
+        raise UsageError(f"`logger.backend` must be one of csv, wandb, tensorboard, none; "
+                         f"got `{backend}`")
+    kwargs: dict[str, Any] = {}
+    if backend == "wandb":
+        mode = str(logger_cfg.get("mode", "offline"))
+        if mode not in ("offline", "online", "disabled"):
+            raise UsageError(f"`logger.mode` must be offline, online or disabled; got `{mode}`")
+        kwargs = {"project": logger_cfg.get("project", "uavmec"), "mode": mode,
+                  "save_dir": str(run_dir / "wandb")}
+    return get_logger(backend, logger_name=str(run_dir / "logs"), experiment_name=exp_name,
+                      **kwargs)
+
+
+def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed: int,
+          run_dir: str | Path, device: str = "cpu", resume: bool = False,
+          logger_cfg: Mapping[str, Any] | None = None, eval_seed_offset: int = 1_000_003,
+          progress: bool = True) -> dict[str, Any]:
+    """Train ``algo`` (``{"name": "frl"|"maddpg", **hyper}``) and return the metrics dict.
+
+    Writes ``<run_dir>/metrics.json`` at the end and checkpoints on the way.
+    """
+    run_dir = Path(run_dir)
+    algo = dict(algo)
+    name = algo.pop("name", None)
+    if name not in ("frl", "maddpg"):
+        raise UsageError(f"`algo` must be one of frl, maddpg; got `{name}`")
+    try:
+        learner = make_learner(name, env_cfg, net=dict(profile.net), tau=float(profile.tau),
+                               seed=seed, device=device, **algo)
+    except ValueError as err:
+        raise UsageError(f"algo/profile: {err}") from None
+    torch.manual_seed(seed)
+
+    history: dict[str, Any] = {"train_rewards": [], "eval": [], "losses": []}
+    start_iter, frames, wall_before = 0, 0, 0.0
+    ckpt_path = run_dir / CHECKPOINT
+    if resume and ckpt_path.exists():
+        ckpt = torch.load(ckpt_path, weights_only=False)
+        if ckpt["algo"] != name or ckpt["profile"] != profile.name:
+            raise UsageError(f"`resume`: checkpoint {ckpt_path} is {ckpt['algo']}/"
+                             f"{ckpt['profile']}, not {name}/{profile.name}")
+        learner.load_state_dict(ckpt["learner"])
+        history, start_iter = ckpt["history"], int(ckpt["iteration"])
+        frames, wall_before = int(ckpt["frames"]), float(ckpt["wall_s"])
+        torch.set_rng_state(ckpt["torch_rng"])
+    elif resume:
+        print(f"resume: no checkpoint at {ckpt_path}; starting a new run")
+
+    eval_seed = seed + eval_seed_offset
+    # a resumed run draws fresh episodes rather than replaying the first ones
+    env = TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,), seed=seed + 7919 * start_iter,
+                       device=device)
+    explore, noises = _explorer(env, learner.policy, profile)
+    for noise in noises:
+        noise.step(start_iter)
+    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(profile.buffer_size, device=device),
+                                    batch_size=profile.batch_size)
+    remaining = profile.iterations - start_iter
+    logger = _make_logger(logger_cfg or {"backend": "none"}, run_dir,
+                          f"{name}-{profile.name}-seed{seed}")
+    tracker = EpisodeTracker(profile.num_envs)
+    t0 = time.perf_counter()
+
+    def evaluate(iteration: int) -> dict[str, Any]:
+        res = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
+                              seed=eval_seed, device=device)
+        rec = {"iteration": iteration, "frames": frames, "aoi_uav": res["aoi_uav"],
+               "aoi_bs": res["aoi_bs"], "reward_bs": res["reward_bs"]}
+        history["eval"].append(rec)
+        if logger is not None:
+            logger.log_scalar("eval/aoi_uav", res["aoi_uav"], step=frames)
+            logger.log_scalar("eval/aoi_bs", res["aoi_bs"], step=frames)
+        return res
+
+    if start_iter == 0:
+        evaluate(0)
+    bar = None
+    if progress and remaining > 0:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=profile.iterations, initial=start_iter, desc=f"{name}", unit="it")
+    if remaining > 0:
+        collector = Collector(env, explore, frames_per_batch=profile.num_envs * profile.steps_per_iter,
+                              total_frames=remaining * profile.num_envs * profile.steps_per_iter,
+                              device=device)
+        it = start_iter
+        for batch in collector:
+            frames += batch.numel()
+            for rec in tracker.update(batch, frames):
+                history["train_rewards"].append(rec)
+                if logger is not None:
+                    logger.log_scalar("train/uav/episode_reward", rec["uav"], step=frames)
+                    logger.log_scalar("train/bs/episode_reward", rec["bs"], step=frames)
+            buffer.extend(batch.exclude("info", ("next", "info")).reshape(-1))
+            logs: dict[str, float] = {}
+            if it - start_iter >= profile.warmup_iters:
+                for _ in range(profile.updates_per_iter):
+                    logs = learner.update(buffer.sample())
+            for noise in noises:
+                noise.step(1)
+            it += 1
+            running_aoi = float(batch["next", "info", "aoi_bs"].mean())
+            if logs:
+                history["losses"].append({"iteration": it, **{k: v for k, v in logs.items()
+                                                               if k.startswith("loss")}})
+            if logger is not None:
+                logger.log_scalar("collection/aoi_bs", running_aoi, step=frames)
+                for k, v in logs.items():
+                    if k.startswith("loss"):
+                        logger.log_scalar(f"train/{k}", v, step=frames)
+            if it % profile.eval_every == 0 or it == profile.iterations:
+                evaluate(it)
+            if it % profile.checkpoint_every == 0 or it == profile.iterations:
+                atomic_torch_save(ckpt_path, {
+                    "iteration": it, "algo": name, "profile": profile.name,
+                    "learner": learner.state_dict(), "history": history, "frames": frames,
+                    "wall_s": wall_before + time.perf_counter() - t0,
+                    "torch_rng": torch.get_rng_state(), "env": env_cfg.to_dict()})
+            if bar is not None:
+                last_eval = history["eval"][-1]["aoi_bs"]
+                bar.set_postfix(aoi_bs=f"{running_aoi:.2f}", eval_bs=f"{last_eval:.2f}",
+                                sigma=f"{float(noises[0].sigma):.3f}")
+                bar.update(1)
+        collector.shutdown()
+    if bar is not None:
+        bar.close()
+    wall = wall_before + time.perf_counter() - t0
+    final = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
+                            seed=eval_seed, device=device, keep_trajectory=True)
+    return {"history": history, "final": final, "learner": learner, "wall_s": wall,
+            "frames": frames, "eval_seed": eval_seed}
+
+
+def overhead_for(env_cfg: EnvConfig, learner: Learner, profile: Profile) -> dict[str, Any]:
+    """SPEC §12 overhead figures for the configured sizes."""
+    from uavmec.analysis.overhead import overhead_bits
+
+    return overhead_bits(env_cfg, actor_hidden=tuple(profile.net["actor_hidden"]))
+
+
+def write_metrics(run_dir: str | Path, metrics: Mapping[str, Any]) -> Path:
+    """``<run_dir>/metrics.json``, atomically."""
+    return atomic_write_json(Path(run_dir) / "metrics.json", dict(metrics))
