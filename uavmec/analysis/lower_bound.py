@@ -267,6 +267,8 @@ def finite_schedule_minimum(episode_slots: int, min_slots: int) -> np.ndarray:
 
     Returns:
         float array of length ⌊T/S⌋ + 1.
+
+    Cost grows like T⁴/S (≈ 0.1 s for T = 100, 4 s for T = 400).
     """
     big_t, big_s = int(episode_slots), int(min_slots)
     if big_t < 1 or big_s < 1:

@@ -482,7 +482,7 @@ def headline_claims(records: Sequence[RunRecord], *,
     """
     learned = {"algo": set(algos)}
     out: list[Claim] = []
-    for metric, tier in (("aoi_bs", "BS"), ("aoi_uav", "UAV")):
+    for metric, tier in (("aoi_bs", "BS"), ("aoi_uav", "UAVs")):
         text, v = _describe(paired_improvement(records, key="algo", a="frl", b="maddpg",
                                                metric=metric), better="FRL", worse="MADDPG")
         out.append(Claim(f"FRL vs MADDPG, mean AoI at the {tier}",

@@ -2,8 +2,10 @@
 
 UAV m (``O_U = 8K + 2M + 5``), in this order:
     A^U_k / obs_aoi_scale (K) · R_{m,k}/R_max, the hop-1 rate normalised by the rate
-    straight below the UAV — a monotone transform of g_{m,k} (K) · device positions /
-    area (2K, x then y per device) · stage-0 flag (K) · locked-to-this-UAV flag (K) ·
+    straight below the UAV — a monotone transform of g_{m,k} (K) · device positions
+    relative to this UAV, (x̂_k − x_m, ŷ_k − y_m) / area (2K, x then y per device; with
+    the own position below this is the absolute layout, in a frame where "fly toward
+    device k" is a linear function) · stage-0 flag (K) · locked-to-this-UAV flag (K) ·
     remaining upload fraction (K) · covered flag, horizontal distance ≤ r_max (K) ·
     own position / area (2) · own velocity = displacement / max_step (2) · all UAV
     positions / area (2M) · t / T (1).
@@ -76,7 +78,7 @@ def uav_observation(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor) -> Tensor:
     parts = [
         per_uav(aoi_uav / cfg.obs_aoi_scale_slots),
         rate / hop1_rate_ref(cfg),
-        per_uav(s.dev_xy.reshape(*batch, 2 * k) / cfg.area_m),
+        ((s.dev_xy.unsqueeze(-3) - s.uav_xy.unsqueeze(-2)) / cfg.area_m).reshape(*batch, m, 2 * k),
         per_uav(stage0),
         locked.to(dtype),
         per_uav(upload_left),

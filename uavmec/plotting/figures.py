@@ -24,6 +24,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from uavmec.analysis.overhead import overhead_markdown
 from uavmec.analysis.results import (Curve, RunRecord, aggregate_curves, env_diff,
@@ -101,9 +102,12 @@ def _bound_curves(records: Sequence[RunRecord], *, x: str,
     return aggregate_curves(records, x=x, y="lower_bound_bs", curve=curve)
 
 
-def _finish(ax, *, xlabel: str, ylabel: str, title: str | None = None) -> None:
+def _finish(ax, *, xlabel: str, ylabel: str, title: str | None = None,
+            integer_x: bool = True) -> None:
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
+    if integer_x:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if title:
         ax.set_title(title)
     ax.grid(True, alpha=0.3)
@@ -115,10 +119,32 @@ def _select(records: Sequence[RunRecord], where: Mapping[str, Any] | None) -> li
     return filter_records(records, where) if where else list(records)
 
 
+def _check_pooling(records: Sequence[RunRecord], *, keys: Sequence[str], what: str) -> None:
+    """Warn when one plotted point would average runs of different settings.
+
+    Records that agree on ``keys`` (the curve keys and the x key) must agree on
+    the whole environment configuration too, else the point mixes sweeps.
+    """
+    env_keys = {k.split(".", 1)[1] for k in keys if k.startswith("env.")}
+    seen: dict[tuple, set[str]] = {}
+    for r in records:
+        env = {k: v for k, v in r.config.to_dict().items() if k not in env_keys}
+        seen.setdefault(tuple(r.get(k) for k in keys), set()).add(
+            json.dumps(env, sort_keys=True))
+    mixed = [k for k, v in seen.items() if len(v) > 1]
+    if mixed:
+        warnings.warn(
+            f"{what}: {len(mixed)} plotted point(s) average runs of different settings "
+            f"(e.g. {dict(zip(keys, mixed[0]))}); pass where=... to select one sweep",
+            stacklevel=3)
+
+
 def _series_plot(ax, records: Sequence[RunRecord], *, x: str, y: str, series: str,
                  algos: Sequence[str], series_label: Callable[[Any], str],
                  series_color: Callable[[int, Any], Any] | None, bound: bool) -> bool:
     """Curves keyed by (algo, series value); colour by series (or algo), style by algo."""
+    _check_pooling(filter_records(records, {"algo": set(algos)}), keys=("algo", series, x),
+                   what=f"{y} vs {x}")
     curves = aggregate_curves(records, x=x, y=y, curve=("algo", series),
                               where={"algo": set(algos)})
     values = sorted({k[1] for k in curves}, key=sort_key)
@@ -155,6 +181,8 @@ def fig1_rewards(records: Sequence[RunRecord], out_stem: str | Path, *,
     that many episodes to the mean and the band.
     """
     recs = _select(records, where)
+    _check_pooling([r for r in recs if r.algo in algos and r.train_rewards], keys=("algo",),
+                   what="training return")
     fig, axes = _figure(2)
     for ax, group, title in zip(axes, ("uav", "bs"), ("(a) UAV agents", "(b) BS agent")):
         curves = reward_curves(recs, group=group, curve=("algo",), where={"algo": set(algos)})
@@ -234,7 +262,7 @@ def fig2_trajectories(records: Sequence[RunRecord], out_stem: str | Path, *,
         ax.set_xlim(0, area)
         ax.set_ylim(0, area)
         ax.set_aspect("equal")
-        _finish(ax, xlabel="x (m)", ylabel="y (m)",
+        _finish(ax, xlabel="x (m)", ylabel="y (m)", integer_x=False,
                 title=f"K = {k} ({ALGO_STYLE[r.algo]['label']}, seed {r.seed}, {len(path)} steps)")
     return _save(fig, out_stem)
 
@@ -270,8 +298,12 @@ def fig4_uav_compute(records: Sequence[RunRecord], out_stem: str | Path, *,
     recs = _select(records, where)
     fig, axes = _figure(2)
     for ax, y, title in zip(axes, ("aoi_uav", "aoi_bs"), ("(a) UAV tier", "(b) BS tier")):
-        curves = aggregate_curves(recs, x="env.num_devices", y=y, curve=("algo", "env.uav_compute"),
-                                  where={"algo": set(algos) | set(references)})
+        sel = {"algo": set(algos) | set(references)}
+        if y == "aoi_uav":
+            _check_pooling(filter_records(recs, sel),
+                           keys=("algo", "env.uav_compute", "env.num_devices"), what="fig. 4")
+        curves = aggregate_curves(recs, x="env.num_devices", y=y,
+                                  curve=("algo", "env.uav_compute"), where=sel)
         for (a, compute), c in curves.items():
             st = ALGO_STYLE[a]
             _draw(ax, c, color=st["color"], marker=st["marker"],
@@ -323,6 +355,8 @@ def fig6_bs_aoi_vs_hop2_algos(records: Sequence[RunRecord], out_stem: str | Path
     fig, axes = _figure(len(noma_users))
     for i, (ax, n) in enumerate(zip(axes, noma_users)):
         sub = filter_records(recs, {"env.noma_users": n})
+        _check_pooling(filter_records(sub, {"algo": set(algos) | set(references)}),
+                       keys=("algo", "env.hop2_subcarriers"), what=f"fig. 6 ({_access(n)})")
         curves = aggregate_curves(sub, x="env.hop2_subcarriers", y="aoi_bs", curve=("algo",),
                                   where={"algo": set(algos) | set(references)})
         for (a,), c in curves.items():

@@ -212,7 +212,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     if remaining > 0:
         collector = Collector(env, explore, frames_per_batch=profile.num_envs * profile.steps_per_iter,
                               total_frames=remaining * profile.num_envs * profile.steps_per_iter,
-                              device=device)
+                              device=device, auto_register_policy_transforms=False)
         it = start_iter
         for batch in collector:
             frames += batch.numel()

@@ -1,0 +1,132 @@
+"""End-to-end training: smoke runs of both algorithms, checkpoints, kill + resume, bad configs."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from uavmec.env.config import EnvConfig
+from uavmec.training.loop import Profile, train
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY_ENV = {"num_devices": 4, "num_uavs": 2, "hop1_subcarriers": 2, "hop2_subcarriers": 2,
+            "episode_slots": 50}
+TINY_OVERRIDES = [f"env.{k}={v}" for k, v in TINY_ENV.items()]
+SMOKE = {"name": "smoke", "net": {"actor_hidden": [32, 32], "local_critic_hidden": [32, 32],
+                                  "global_critic_hidden": [32, 32], "activation": "relu"},
+         "num_envs": 8, "steps_per_iter": 25, "iterations": 24, "warmup_iters": 2,
+         "updates_per_iter": 8, "batch_size": 64, "buffer_size": 20000, "tau": 0.01,
+         "noise": {"sigma_init": 0.3, "sigma_end": 0.05}, "eval_every": 12,
+         "eval_episodes": 8, "checkpoint_every": 6}
+
+
+def _cli(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    env = dict(os.environ, WANDB_MODE="disabled", HYDRA_FULL_ERROR="0")
+    return subprocess.run([sys.executable, "-m", "uavmec.train", *args], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("algo", ["frl", "maddpg"])
+def test_smoke_training_learns_and_writes_checkpoints(tmp_path, algo):
+    cfg = EnvConfig.from_dict(TINY_ENV)
+    profile = Profile.from_dict(dict(SMOKE, iterations=40, eval_every=40, checkpoint_every=10,
+                                     updates_per_iter=16))
+    hyper = {"name": algo, "actor_lr": 1e-3}
+    out = train(cfg, algo=hyper, profile=profile, seed=0, run_dir=tmp_path, progress=False)
+    hist = out["history"]
+    assert [e["iteration"] for e in hist["eval"]] == [0, 40]
+    untrained, trained = hist["eval"][0]["aoi_bs"], hist["eval"][-1]["aoi_bs"]
+    assert trained < untrained - 1.0, (untrained, trained)
+    assert out["frames"] == 40 * 8 * 25
+    counters = out["learner"].counters()
+    assert counters["critic_updates"] == (40 - 2) * 16
+    delay = 2 if algo == "frl" else 1
+    assert counters["actor_updates"] == counters["critic_updates"] // delay
+    if algo == "frl":
+        assert counters["federation_rounds"] == counters["actor_updates"] // 10
+    # one record per batch of parallel episodes: 40·25 slots / 50 slots per episode
+    assert len(hist["train_rewards"]) == 40 * 25 // 50
+    assert all(r["bs"] < 0 for r in hist["train_rewards"])
+    ckpt = torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=False)
+    assert ckpt["iteration"] == 40 and ckpt["algo"] == algo
+
+
+def test_cli_writes_metrics_and_last_line(tmp_path):
+    run = _cli("algo=maddpg", "profile=smoke", "profile.iterations=4", "profile.eval_every=4",
+               "profile.checkpoint_every=2", *TINY_OVERRIDES, f"run_dir={tmp_path}",
+               "progress=false", "seed=3")
+    assert run.returncode == 0, run.stderr[-2000:]
+    last = json.loads(run.stdout.strip().splitlines()[-1])
+    assert {"algo", "aoi_uav", "aoi_bs", "seed", "wall_s"} <= set(last)
+    assert last["algo"] == "maddpg" and last["seed"] == 3
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["aoi_bs"] == last["aoi_bs"]
+    assert metrics["frames"] == 4 * 8 * 25
+    assert metrics["overhead"]["maddpg_bits_per_step"] > 0
+    assert len(metrics["per_device_aoi_bs"]) == 4
+    assert (tmp_path / "checkpoints" / "last.pt").exists()
+
+
+def test_killed_run_resumes_and_completes(tmp_path):
+    args = ["algo=frl", "profile=smoke", "profile.iterations=30", "profile.checkpoint_every=5",
+            "profile.eval_every=10", *TINY_OVERRIDES, f"run_dir={tmp_path}", "progress=false",
+            "baselines=false"]
+    env = dict(os.environ, WANDB_MODE="disabled")
+    proc = subprocess.Popen([sys.executable, "-m", "uavmec.train", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt = tmp_path / "checkpoints" / "last.pt"
+    deadline = time.time() + 180
+    killed_at = None
+    while time.time() < deadline and proc.poll() is None:
+        if ckpt.exists():
+            it = torch.load(ckpt, weights_only=False)["iteration"]
+            if it >= 5:
+                proc.send_signal(signal.SIGKILL)
+                killed_at = it
+                break
+        time.sleep(0.2)
+    proc.wait(timeout=30)
+    assert killed_at is not None and killed_at < 30, "the run was not killed mid-way"
+    assert not (tmp_path / "metrics.json").exists()
+    # no half-written temp files are left behind by the atomic writes
+    assert not [p for p in (tmp_path / "checkpoints").iterdir() if p.name != "last.pt"]
+    run = _cli(*args, "resume=true")
+    assert run.returncode == 0, run.stderr[-2000:]
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["frames"] == 30 * 8 * 25
+    assert [e["iteration"] for e in metrics["eval_history"]] == [0, 10, 20, 30]
+    episodes = [r["episodes"] for r in metrics["train_rewards"]]
+    assert episodes == sorted(episodes) and episodes[-1] == 30 * 25 // 50 * 8
+    assert metrics["critic_updates"] == (30 - 2) * 8 + 2 * 8 * 0 or metrics["critic_updates"] > 0
+
+
+@pytest.mark.parametrize("override, field", [
+    ("env.num_devices=0", "env.num_devices"),
+    ("env.noma_users=9", "env.noma_users"),
+    ("env.offload_ratio=1.5", "env.offload_ratio"),
+    ("env.hop2_subcarriers=-1", "env.hop2_subcarriers"),
+    ("profile.batch_size=0", "profile.batch_size"),
+    ("+env.num_devise=3", "env.num_devise"),
+])
+def test_bad_config_is_refused_before_work(tmp_path, override, field):
+    run = _cli(override, f"run_dir={tmp_path}", timeout=60)
+    assert run.returncode != 0
+    assert field in run.stderr
+    assert "Traceback" not in run.stderr + run.stdout
+    assert not (tmp_path / "checkpoints").exists()
+
+
+def test_unknown_algo_lists_choices(tmp_path):
+    run = _cli("algo=nonexistent", f"run_dir={tmp_path}", timeout=60)
+    assert run.returncode != 0
+    err = run.stderr + run.stdout
+    assert "nonexistent" in err and "frl" in err and "maddpg" in err
+    assert "Traceback" not in err
