@@ -46,7 +46,7 @@ def test_shapes_and_dtypes_of_every_key():
         assert tuple(td[key].shape) == shape, key
         assert td[key].dtype == dtype, key
     assert o_u == 8 * k + 2 * m + 5 and o_b == k + 2 * m * l_ + 3 * m + 1
-    assert env.cfg.state_dim == m * o_u + o_b
+    assert env.cfg.state_dim == k * (9 + m) + 7 * m + 2 * m * l_ + 1 == 276
     # the action spec is bounded in [−1, 1]
     spec = env.full_action_spec["uav", "action"]
     assert float(spec.space.low.min()) == -1.0 and float(spec.space.high.max()) == 1.0

@@ -61,7 +61,11 @@ def test_make_with_overrides_gives_the_right_spaces() -> None:
     assert set(act_space.spaces) == {"uav", "bs"}
     assert obs_space["uav"].shape == (5, 8 * 9 + 2 * 5 + 5)
     assert obs_space["bs"].shape == (1, 9 + 2 * 5 * 3 + 3 * 5 + 1)
-    assert obs_space["state"].shape == (5 * obs_space["uav"].shape[1] + obs_space["bs"].shape[1],)
+    assert obs_space["state"].shape == (cfg.state_dim,)
+    torch_spec = env.unwrapped.torch_env.observation_spec
+    for key, td_key in (("uav", ("uav", "observation")), ("bs", ("bs", "observation")),
+                        ("state", "state")):
+        assert obs_space[key].shape == tuple(torch_spec[td_key].shape), key
     assert act_space["uav"].shape == (5, 2 + 9 + 1 + 3 + 1)
     assert act_space["bs"].shape == (1, 5 * 3 + 5)
     for space in (*obs_space.values(), *act_space.values()):

@@ -284,3 +284,22 @@ def test_random_policy_stays_above_both_bounds():
         roll = env.rollout(cfg.episode_slots, break_when_any_done=False)
     aoi_bs = roll["next", "info", "aoi_bs"].float().mean().item()
     assert aoi_bs >= lower_bound_bs_aoi(cfg) >= finite_horizon_bound_bs_aoi(cfg)
+
+
+@pytest.mark.parametrize("overrides", [
+    {},
+    {"num_devices": 6, "hop1_subcarriers": 2},
+    {"num_devices": 24, "hop1_subcarriers": 6, "hop2_subcarriers": 1},
+    {"num_devices": 12, "hop2_subcarriers": 4, "noma_users": 1},
+    {"num_devices": 18, "uav_compute": False},
+], ids=["default", "K6F2", "K24F6L1", "K12L4ofdma", "K18relay"])
+def test_every_heuristic_stays_above_the_bound_and_greedy_beats_random(overrides):
+    from uavmec.evaluation import evaluate_policy
+    from uavmec.policies import make_heuristic
+
+    cfg = EnvConfig.from_dict(overrides)
+    bound = lower_bound_bs_aoi(cfg)
+    aoi = {name: evaluate_policy(make_heuristic(name, cfg, seed=0), cfg, episodes=8,
+                                 seed=11)["aoi_bs"] for name in ("random", "greedy", "static")}
+    assert all(v > bound for v in aoi.values()), (bound, aoi)
+    assert aoi["greedy"] < aoi["random"], aoi

@@ -1,4 +1,6 @@
-"""Execute ``docs/quickstart.ipynb`` end to end and check what it reports.
+"""Docs that must not rot: ``docs/quickstart.ipynb`` runs, ``docs/configuration.md`` is complete.
+
+The notebook is executed end to end and what it reports is checked.
 
 The kernel is pinned to the interpreter running the tests: a throw-away
 kernelspec whose argv is ``sys.executable -m ipykernel_launcher`` is written to a
@@ -10,12 +12,16 @@ notebook. ``WANDB_MODE=disabled`` is set in the kernel's environment.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import sys
 from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
+
+from uavmec.env.config import EnvConfig
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
@@ -24,7 +30,9 @@ pytest.importorskip("ipykernel")
 from jupyter_client.kernelspec import KernelSpecManager  # noqa: E402
 from jupyter_client.manager import KernelManager  # noqa: E402
 
-NOTEBOOK = Path(__file__).resolve().parents[1] / "docs" / "quickstart.ipynb"
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOK = ROOT / "docs" / "quickstart.ipynb"
+CONFIG_DOC = ROOT / "docs" / "configuration.md"
 KERNEL = "uavmec-test-python"
 MARK = "QUICKSTART_SUMMARY "
 
@@ -79,3 +87,42 @@ def test_quickstart_notebook_runs(tmp_path: Path) -> None:
     figures = [o for cell in nb.cells if cell.cell_type == "code"
                for o in cell.get("outputs", []) if "image/png" in o.get("data", {})]
     assert len(figures) >= 3  # AoI over time, trajectories, training curve
+
+
+def _leaf_keys(node: dict, prefix: str = "") -> list[str]:
+    out = []
+    for key, value in node.items():
+        if key in ("defaults", "hydra"):
+            continue
+        if isinstance(value, dict) and prefix + key != "env.layout":
+            out += _leaf_keys(value, f"{prefix}{key}.")
+        else:
+            out.append(prefix + key)
+    return out
+
+
+def test_configuration_reference_lists_every_key_with_its_default() -> None:
+    text = CONFIG_DOC.read_text()
+    rows = {}
+    for line in text.splitlines():
+        if not line.startswith("| `"):
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 7 and cells[0].startswith("`"):
+            rows[cells[0].strip("`")] = cells[3].strip("`")
+    defaults = EnvConfig().to_dict()
+    layout = defaults.pop("layout")
+    defaults.update({f"layout.{k}": v for k, v in layout.items()})
+    assert set(rows) == set(defaults), set(rows) ^ set(defaults)
+    for key, value in defaults.items():
+        documented = OmegaConf.to_container(OmegaConf.create(f"v: {rows[key]}"))["v"]
+        assert documented == value, (key, documented, value)
+    # every training/evaluation key appears in code font
+    for group in ("algo", "profile", "logger"):
+        for path in sorted((ROOT / "conf" / group).glob("*.yaml")):
+            for key in _leaf_keys(OmegaConf.to_container(OmegaConf.load(path))):
+                assert f"`{key}`" in text or f"`{group}.{key}`" in text, (path.name, key)
+    for name in ("train", "evaluate"):
+        for key in _leaf_keys(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / f"{name}.yaml"))):
+            if not key.startswith("env."):
+                assert f"`{key}`" in text, (name, key)

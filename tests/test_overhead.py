@@ -27,9 +27,9 @@ def test_actor_params_match_torch(hidden):
 
 def test_default_sizes_by_hand():
     o = overhead_bits(EnvConfig(), actor_hidden=(64,))
-    # s_U = 8K + 2M + 5 = 135, O_B = K + 2ML + 3M + 1 = 61, S = 5·135 + 61 = 736
-    assert (o["uav_obs_dim"], o["state_dim"], o["uav_action_dim"]) == (135, 736, 22)
-    assert o["maddpg_bits_per_step"] == 16 * 4 * 135 + 16 * 5 * 736 == 67_520
+    # s_U = 8K + 2M + 5 = 135, S = K(9 + M) + 7M + 2ML + 1 = 276
+    assert (o["uav_obs_dim"], o["state_dim"], o["uav_action_dim"]) == (135, 276, 22)
+    assert o["maddpg_bits_per_step"] == 16 * 4 * 135 + 16 * 5 * 276 == 30_720
     # P = 135·64 + 64 + 64·22 + 22 = 10 134
     assert o["actor_params"] == 10_134
     assert o["frl_bits_per_round"] == 16 * 10_134 + 16 * 5 * 10_134 == 972_864
@@ -46,7 +46,7 @@ def test_sizes_follow_the_config():
     cfg = EnvConfig.from_dict(num_uavs=3, num_devices=9, hop2_subcarriers=2)
     o = overhead_bits(cfg, actor_hidden=(32,))
     s_u = 8 * 9 + 2 * 3 + 5
-    s = 3 * s_u + (9 + 2 * 3 * 2 + 3 * 3 + 1)
+    s = 9 * (9 + 3) + 7 * 3 + 2 * 3 * 2 + 1  # compact global state K(9+M) + 7M + 2ML + 1
     assert o["maddpg_bits_per_step"] == 16 * 2 * s_u + 16 * 3 * s
     a = 2 + 9 + 1 + 2 + 1
     assert o["actor_params"] == s_u * 32 + 32 + 32 * a + a
@@ -55,7 +55,7 @@ def test_sizes_follow_the_config():
 
 def test_markdown_table():
     md = overhead_markdown(EnvConfig(), actor_presets={"quick": (64,), "paper": (2048, 1024, 512)})
-    assert "| quick | 64 | 10,134 | 67,520 | 972,864 |" in md
+    assert "| quick | 64 | 10,134 | 30,720 | 972,864 |" in md
     assert "2,912,790" in md and "279,627,840" in md
 
 

@@ -62,17 +62,21 @@ BOUND_SLACK = 1e-4
 
 # ---------------------------------------------------------------- observation bounds
 def observation_bounds(cfg: EnvConfig) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per-entry ``(low, high)`` of every observation, from the layout in :mod:`uavmec.env.observations`.
+    """Per-entry ``(low, high)`` of every observation, from the layouts in :mod:`uavmec.env.observations`.
 
     Every entry there is a normalised quantity with an analytic range: ages are
-    ≤ t ≤ T slots, positions / area and flags lie in [0, 1] (device positions
-    relative to a UAV in [−1, 1]), hop-1 rates are at
-    most the rate straight below the UAV, velocities are displacements / D with
-    length ≤ 1, backlogs are ≤ K tasks of the largest size, and the hop-2 terms
-    are bounded by the closest possible UAV–BS distance |h − H| and the largest
+    ≤ t ≤ T slots; positions / area, flags, one-hots and remaining fractions lie
+    in [0, 1] (device positions relative to a UAV in [−1, 1]); hop-1 rates are at
+    most the rate straight below the UAV; velocities are displacements / D of
+    length ≤ 1; backlogs are ≤ K tasks of the largest size; the hop-2 terms are
+    bounded by the closest possible UAV–BS distance |h − H| and the largest
     fading draw :data:`FADING_MAX` (1 without fading). Where h = H the hop-2
     terms are unbounded (a UAV right above the BS has zero distance) and get
     ``inf``. The bounds are loosened by :data:`BOUND_SLACK`.
+
+    The layouts are mirrored here segment by segment; a size that no longer
+    matches ``cfg.uav_obs_dim`` / ``bs_obs_dim`` / ``state_dim`` raises, and
+    ``tests/test_gym_env.py`` rolls policies out to check the values.
 
     Returns:
         ``{"uav": (low, high) [M, O_U], "bs": (low, high) [1, O_B], "state": (low, high) [S]}``,
@@ -83,65 +87,70 @@ def observation_bounds(cfg: EnvConfig) -> dict[str, tuple[np.ndarray, np.ndarray
     c = cfg
     m, k, l_ = c.num_uavs, c.num_devices, c.hop2_subcarriers
     aoi_hi = c.episode_slots / c.obs_aoi_scale_slots
-
-    def seg(n: int, lo: float, hi: float) -> tuple[list[float], list[float]]:
-        return [lo] * n, [hi] * n
-
-    uav_parts = [
-        seg(k, 0.0, aoi_hi),      # A^U / scale
-        seg(k, 0.0, 1.0),         # hop-1 rate / rate straight below
-        seg(2 * k, -1.0, 1.0),    # device positions relative to this UAV / area
-        seg(k, 0.0, 1.0),         # stage-0 flag
-        seg(k, 0.0, 1.0),         # locked-to-this-UAV flag
-        seg(k, 0.0, 1.0),         # remaining upload fraction
-        seg(k, 0.0, 1.0),         # covered flag
-        seg(2, 0.0, 1.0),         # own position / area
-        seg(2, -1.0, 1.0),        # own velocity = displacement / max_step
-        seg(2 * m, 0.0, 1.0),     # all UAV positions / area
-        seg(1, 0.0, 1.0),         # t / T
-    ]
     d_min = abs(c.uav_altitude_m - c.bs_height_m)
-    ref = hop2_log_ref(c)
     if d_min > 0.0:
         x_max = FADING_MAX if c.fading else 1.0
         snr_max = c.uav_power_w * c.beta0 * x_max / (d_min * d_min * c.noise_w)
-        gain_hi = math.log2(1.0 + snr_max) / ref
-        interf_hi = math.log2(1.0 + c.noma_users * snr_max) / ref
+        gain_hi = math.log2(1.0 + snr_max) / hop2_log_ref(c)
+        interf_hi = math.log2(1.0 + c.noma_users * snr_max) / hop2_log_ref(c)  # ≤ noma_users senders
     else:
         gain_hi = interf_hi = math.inf
     mean_c = 0.5 * (c.task_cycles[0] + c.task_cycles[1])
     mean_d = 0.5 * (c.task_data_kb[0] + c.task_data_kb[1]) * KB_BITS
     cycles_hi = k * c.task_cycles[1] / mean_c          # ≤ K tasks, each ≤ C_hi cycles
     bits_hi = k * c.task_data_kb[1] * KB_BITS / mean_d  # forward size D' ≤ D ≤ D_hi
-    bs_parts = [
-        seg(k, 0.0, aoi_hi),         # A^B / scale
-        seg(m * l_, 0.0, gain_hi),   # hop-2 channel, log scale
-        seg(m * l_, 0.0, interf_hi),  # SIC interference, log scale
-        seg(m, 0.0, cycles_hi),      # stage-1 backlog / mean C
-        seg(m, 0.0, bits_hi),        # stage-2 backlog / mean D
-        seg(m, 0.0, cycles_hi),      # stage-3 backlog / mean C
-        seg(1, 0.0, 1.0),            # t / T
-    ]
 
-    def assemble(parts: list[tuple[list[float], list[float]]], dim: int, name: str
+    # (entries, low, high) per segment, in layout order
+    hop2_and_backlogs = [
+        (m * l_, 0.0, gain_hi),    # hop-2 channel, log scale
+        (m * l_, 0.0, interf_hi),  # SIC interference, log scale
+        (m, 0.0, cycles_hi),       # stage-1 backlog / mean C
+        (m, 0.0, bits_hi),         # stage-2 backlog / mean D
+        (m, 0.0, cycles_hi),       # stage-3 backlog / mean C
+        (1, 0.0, 1.0),             # t / T
+    ]
+    uav = [
+        (k, 0.0, aoi_hi),        # A^U / scale
+        (k, 0.0, 1.0),           # hop-1 rate / rate straight below
+        (2 * k, -1.0, 1.0),      # device positions relative to this UAV / area
+        (k, 0.0, 1.0),           # stage-0 flag
+        (k, 0.0, 1.0),           # locked-to-this-UAV flag
+        (k, 0.0, 1.0),           # remaining upload fraction
+        (k, 0.0, 1.0),           # covered flag
+        (2, 0.0, 1.0),           # own position / area
+        (2, -1.0, 1.0),          # own velocity = displacement / max_step
+        (2 * m, 0.0, 1.0),       # all UAV positions / area
+        (1, 0.0, 1.0),           # t / T
+    ]
+    bs = [(k, 0.0, aoi_hi)] + hop2_and_backlogs  # A^B / scale, then as above
+    state = [
+        (k, 0.0, aoi_hi),        # A^U / scale
+        (k, 0.0, aoi_hi),        # A^B / scale
+        (2 * k, 0.0, 1.0),       # device positions / area
+        (4 * k, 0.0, 1.0),       # stage one-hot
+        (k, 0.0, 1.0),           # remaining fraction of the current stage
+        (m * k, 0.0, 1.0),       # owner one-hot
+        (2 * m, 0.0, 1.0),       # UAV positions / area
+        (2 * m, -1.0, 1.0),      # UAV velocities
+    ] + hop2_and_backlogs        # the BS observation's tail
+
+    def assemble(segments: list[tuple[int, float, float]], dim: int, name: str
                  ) -> tuple[np.ndarray, np.ndarray]:
-        lo = np.array([v for p in parts for v in p[0]], dtype=np.float64)
-        hi = np.array([v for p in parts for v in p[1]], dtype=np.float64)
+        lo = np.concatenate([np.full(n, a) for n, a, _ in segments])
+        hi = np.concatenate([np.full(n, b) for n, _, b in segments])
         if lo.shape != (dim,):
-            raise RuntimeError(f"{name} observation layout has {lo.shape[0]} entries but the "
-                               f"env reports {dim}; update uavmec.gym_env.observation_bounds")
+            raise RuntimeError(f"the {name} layout mirrored in uavmec.gym_env has {lo.shape[0]} "
+                               f"entries but the env has {dim}; update observation_bounds() to "
+                               f"match uavmec.env.observations")
         lo = lo - BOUND_SLACK * np.maximum(1.0, np.abs(lo))
-        with np.errstate(invalid="ignore"):
-            hi = hi + BOUND_SLACK * np.maximum(1.0, np.abs(hi))
+        hi = hi + BOUND_SLACK * np.maximum(1.0, np.abs(hi))
         return lo.astype(np.float32), hi.astype(np.float32)
 
-    u_lo, u_hi = assemble(uav_parts, c.uav_obs_dim, "UAV")
-    b_lo, b_hi = assemble(bs_parts, c.bs_obs_dim, "BS")
-    u_lo, u_hi = np.tile(u_lo, (m, 1)), np.tile(u_hi, (m, 1))
-    b_lo, b_hi = b_lo[None], b_hi[None]
-    s_lo = np.concatenate([u_lo.ravel(), b_lo.ravel()])
-    s_hi = np.concatenate([u_hi.ravel(), b_hi.ravel()])
-    return {"uav": (u_lo, u_hi), "bs": (b_lo, b_hi), "state": (s_lo, s_hi)}
+    u_lo, u_hi = assemble(uav, c.uav_obs_dim, "UAV observation")
+    b_lo, b_hi = assemble(bs, c.bs_obs_dim, "BS observation")
+    s_lo, s_hi = assemble(state, c.state_dim, "global state")
+    return {"uav": (np.tile(u_lo, (m, 1)), np.tile(u_hi, (m, 1))),
+            "bs": (b_lo[None], b_hi[None]), "state": (s_lo, s_hi)}
 
 
 # ---------------------------------------------------------------------- the env
@@ -160,8 +169,8 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
     Examples:
         >>> env = TwoHopAoIGymEnv(num_devices=4, num_uavs=2, episode_slots=5)
         >>> obs, info = env.reset(seed=0)
-        >>> obs["uav"].shape, obs["bs"].shape, obs["state"].shape
-        ((2, 41), (1, 23), (105,))
+        >>> obs["uav"].shape, obs["bs"].shape, obs["state"].shape == (env.cfg.state_dim,)
+        ((2, 41), (1, 23), True)
         >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         >>> info["aoi_bs"].shape, terminated, truncated
         ((4,), False, False)

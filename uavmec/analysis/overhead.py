@@ -44,7 +44,7 @@ def overhead_bits(cfg: EnvConfig, *, actor_hidden: Sequence[int]) -> dict[str, i
 
     Examples:
         >>> overhead_bits(EnvConfig(), actor_hidden=(64,))["maddpg_bits_per_step"]
-        67520
+        30720
     """
     m, s_u, s = cfg.num_uavs, cfg.uav_obs_dim, cfg.state_dim
     p = mlp_param_count([s_u, *actor_hidden, cfg.uav_action_dim])

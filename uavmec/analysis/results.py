@@ -162,12 +162,10 @@ class RunRecord:
             v = getattr(self, name)
             if v is not None and len(v) != k:
                 raise ValueError(f"{name}: expected num_devices = {k} values, got {len(v)}")
-        if self.train_rewards is not None:
-            if not isinstance(self.train_rewards, Mapping) or not set(self.train_rewards) <= {"uav", "bs"}:
-                raise ValueError("train_rewards: expected {'uav': [...], 'bs': [...]}")
-        if self.eval_rewards is not None:
-            if not isinstance(self.eval_rewards, Mapping) or not set(self.eval_rewards) <= {"uav", "bs"}:
-                raise ValueError("eval_rewards: expected {'uav': float, 'bs': float}")
+        for name, shape in (("train_rewards", "[...]"), ("eval_rewards", "float")):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, Mapping) or not set(v) <= {"uav", "bs"}):
+                raise ValueError(f"{name}: expected {{'uav': {shape}, 'bs': {shape}}}, got {v!r}")
         if self.trajectory is not None:
             missing = {"uav_xy", "devices", "bs", "coverage_radius_m"} - set(self.trajectory)
             if missing:

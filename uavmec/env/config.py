@@ -205,8 +205,9 @@ class EnvConfig:
 
     @property
     def state_dim(self) -> int:
-        """Global state: all UAV observations then the BS observation, flattened."""
-        return self.num_uavs * self.uav_obs_dim + self.bs_obs_dim
+        """Compact global state (see :mod:`uavmec.env.observations`): K(9 + M) + 7M + 2ML + 1."""
+        m, k, l_ = self.num_uavs, self.num_devices, self.hop2_subcarriers
+        return k * (9 + m) + 7 * m + 2 * m * l_ + 1
 
 
 def _check_real(key: str, value: Any, *, low: float | None = None, high: float | None = None,

@@ -14,7 +14,12 @@ BS (``O_B = K + 2ML + 3M + 1``):
     with g_ref = β₀/(h−H)² (ML) · the SIC interference each UAV saw on each subcarrier
     in the last slot, log₂(1 + I/σ²) on the same scale (ML) · per-UAV backlog of
     stage 1 and stage 3 in cycles / mean C, stage 2 in bits / mean D (3M) · t / T (1).
-State: all UAV observations flattened, then the BS observation.
+State (``S = K(9 + M) + 7M + 2ML + 1``), a compact global view for centralised critics:
+    A^U / scale (K) · A^B / scale (K) · device positions / area (2K) · stage one-hot
+    (4K, stage-major) · remaining fraction of the current stage (K) · owner one-hot,
+    the UAV holding or locked to each task (MK, UAV-major) · UAV positions / area (2M) ·
+    UAV velocities (2M) · hop-2 channel and interference as in the BS observation (2ML)
+    · per-UAV backlogs as in the BS observation (3M) · t / T (1).
 
 Observations after a step carry A(t+1) and the channel of the slot just simulated.
 """
@@ -91,14 +96,18 @@ def uav_observation(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor) -> Tensor:
     return torch.cat(parts, dim=-1)
 
 
-def bs_observation(cfg: EnvConfig, s: EnvState, aoi_bs: Tensor) -> Tensor:
-    """``[*B, 1, O_B]`` observation of the BS (layout in the module docstring)."""
+def bs_observation(cfg: EnvConfig, s: EnvState, aoi_bs: Tensor,
+                   backlog: tuple[Tensor, Tensor, Tensor] | None = None) -> Tensor:
+    """``[*B, 1, O_B]`` observation of the BS (layout in the module docstring).
+
+    ``backlog``: the :func:`backlogs` of ``s`` if already computed.
+    """
     batch = s.uav_xy.shape[:-2]
     dtype = s.uav_xy.dtype
     ref = hop2_log_ref(cfg)
     gain = torch.log2(1.0 + cfg.uav_power_w * s.hop2_gain / cfg.noise_w) / ref
     interf = torch.log2(1.0 + s.hop2_interference / cfg.noise_w) / ref
-    b1, b2, b3 = backlogs(cfg, s)
+    b1, b2, b3 = backlogs(cfg, s) if backlog is None else backlog
     mean_c = 0.5 * (cfg.task_cycles[0] + cfg.task_cycles[1])
     mean_d = 0.5 * (cfg.task_data_kb[0] + cfg.task_data_kb[1]) * KB_BITS
     parts = [
@@ -111,6 +120,28 @@ def bs_observation(cfg: EnvConfig, s: EnvState, aoi_bs: Tensor) -> Tensor:
     return torch.cat(parts, dim=-1).unsqueeze(-2)
 
 
-def global_state(uav_obs: Tensor, bs_obs: Tensor) -> Tensor:
-    """``[*B, S]``: all UAV observations flattened, then the BS observation."""
-    return torch.cat([uav_obs.flatten(-2), bs_obs.flatten(-2)], dim=-1)
+def global_state(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor, aoi_bs: Tensor,
+                 bs_obs: Tensor) -> Tensor:
+    """``[*B, S]`` compact global state (layout in the module docstring).
+
+    The hop-2 channel, interference, backlogs and t/T are taken from the BS
+    observation ``bs_obs`` (its last 2ML + 3M + 1 entries) rather than recomputed.
+    """
+    m, k = cfg.num_uavs, cfg.num_devices
+    batch = s.uav_xy.shape[:-2]
+    dtype = s.uav_xy.dtype
+    stage_hot = (s.stage.unsqueeze(-2) == torch.arange(4, device=s.stage.device).unsqueeze(-1))
+    owner_hot = (s.owner.unsqueeze(-2) == torch.arange(m, device=s.owner.device).unsqueeze(-1))
+    frac = s.remaining / s.entry_work.clamp_min(1e-30)
+    parts = [
+        aoi_uav / cfg.obs_aoi_scale_slots,
+        aoi_bs / cfg.obs_aoi_scale_slots,
+        s.dev_xy.reshape(*batch, 2 * k) / cfg.area_m,
+        stage_hot.to(dtype).reshape(*batch, 4 * k),
+        frac,
+        owner_hot.to(dtype).reshape(*batch, m * k),
+        s.uav_xy.reshape(*batch, 2 * m) / cfg.area_m,
+        s.uav_vel.reshape(*batch, 2 * m),
+        bs_obs[..., 0, k:],
+    ]
+    return torch.cat(parts, dim=-1)

@@ -403,7 +403,8 @@ class TwoHopAoIEnv(EnvBase):
         aoi_uav = t - s.upload_gen.to(self.dtype)
         aoi_bs = t - s.deliver_gen.to(self.dtype)
         uav_obs = uav_observation(c, s, aoi_uav)
-        bs_obs = bs_observation(c, s, aoi_bs)
+        bs_obs = bs_observation(c, s, aoi_bs, (info["uav_backlog_cycles"],
+                                               info["hop2_backlog_bits"], info["bs_backlog_cycles"]))
         full_info = dict(info)
         full_info.update(aoi_uav=aoi_uav, aoi_bs=aoi_bs, uav_pos=s.uav_xy, dev_pos=s.dev_xy,
                          stage=s.stage, owner=s.owner)
@@ -415,7 +416,7 @@ class TwoHopAoIEnv(EnvBase):
         return TensorDict(
             {"uav": TensorDict(uav, batch_size=(*bs, c.num_uavs)),
              "bs": TensorDict(bs_group, batch_size=(*bs, 1)),
-             "state": global_state(uav_obs, bs_obs),
+             "state": global_state(c, s, aoi_uav, aoi_bs, bs_obs),
              "info": TensorDict(full_info, batch_size=bs)},
             batch_size=bs, device=self.device,
         )
