@@ -10,7 +10,7 @@ import pytest
 import torch
 
 os.environ.setdefault("WANDB_MODE", "disabled")
-torch.set_num_threads(min(2, torch.get_num_threads()))
+torch.set_num_threads(1)  # small nets; 2 threads are much slower when the 2 cores are shared
 
 REFERENCE = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "cases_public.json"
 LOCAL_REFERENCE = Path(__file__).resolve().parent / "data" / "cases_public.json"

@@ -61,3 +61,9 @@ def test_step_before_reset_is_refused():
     td = env.full_action_spec.zero()
     with pytest.raises(RuntimeError, match="reset"):
         env._step(td)
+
+
+def test_uav_at_bs_height_is_refused():
+    with pytest.raises(ConfigError) as err:
+        EnvConfig.from_dict({"uav_altitude_m": 25.0, "bs_height_m": 25.0})
+    assert err.value.key == "uav_altitude_m"

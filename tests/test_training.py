@@ -19,6 +19,13 @@ from uavmec.training.loop import Profile, train
 ROOT = Path(__file__).resolve().parents[1]
 TINY_ENV = {"num_devices": 4, "num_uavs": 2, "hop1_subcarriers": 2, "hop2_subcarriers": 2,
             "episode_slots": 50}
+# Compute-bound variant for the learning check: every device is covered from the start and
+# λC = 1.5e7 cycles takes 3 slots at full UAV CPU, 6 at half — CPU share and power are the
+# levers an untrained policy (actions ≈ 0, i.e. half CPU, half power) gets wrong; slow UAVs
+# (0.1 m per slot) keep an early, half-learned move bias from flying them out of coverage.
+LEARN_ENV = dict(TINY_ENV, task_cycles=[3e7, 3e7], max_step_m=0.1,
+                 layout={"devices": [[60, 60], [70, 60], [140, 140], [130, 140]],
+                         "uavs": [[65, 65], [135, 135]]})
 TINY_OVERRIDES = [f"env.{k}={v}" for k, v in TINY_ENV.items()]
 SMOKE = {"name": "smoke", "net": {"actor_hidden": [32, 32], "local_critic_hidden": [32, 32],
                                   "global_critic_hidden": [32, 32], "activation": "relu"},
@@ -36,27 +43,28 @@ def _cli(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
 
 @pytest.mark.parametrize("algo", ["frl", "maddpg"])
 def test_smoke_training_learns_and_writes_checkpoints(tmp_path, algo):
-    cfg = EnvConfig.from_dict(TINY_ENV)
-    profile = Profile.from_dict(dict(SMOKE, iterations=40, eval_every=40, checkpoint_every=10,
+    cfg = EnvConfig.from_dict(LEARN_ENV)
+    profile = Profile.from_dict(dict(SMOKE, iterations=60, eval_every=60, checkpoint_every=20,
                                      updates_per_iter=16))
-    hyper = {"name": algo, "actor_lr": 1e-3}
+    hyper = {"name": algo, "actor_lr": 3e-4}
     out = train(cfg, algo=hyper, profile=profile, seed=0, run_dir=tmp_path, progress=False)
     hist = out["history"]
-    assert [e["iteration"] for e in hist["eval"]] == [0, 40]
+    assert [e["iteration"] for e in hist["eval"]] == [0, 60]
     untrained, trained = hist["eval"][0]["aoi_bs"], hist["eval"][-1]["aoi_bs"]
-    assert trained < untrained - 1.0, (untrained, trained)
-    assert out["frames"] == 40 * 8 * 25
+    # measured: 13.5 → 10.4 slots for both algorithms (full CPU and power learned)
+    assert trained < untrained - 2.0, (untrained, trained)
+    assert out["frames"] == 60 * 8 * 25
     counters = out["learner"].counters()
-    assert counters["critic_updates"] == (40 - 2) * 16
+    assert counters["critic_updates"] == (60 - 2) * 16
     delay = 2 if algo == "frl" else 1
     assert counters["actor_updates"] == counters["critic_updates"] // delay
     if algo == "frl":
         assert counters["federation_rounds"] == counters["actor_updates"] // 10
-    # one record per batch of parallel episodes: 40·25 slots / 50 slots per episode
-    assert len(hist["train_rewards"]) == 40 * 25 // 50
+    # one record per batch of parallel episodes: 60·25 slots / 50 slots per episode
+    assert len(hist["train_rewards"]) == 60 * 25 // 50
     assert all(r["bs"] < 0 for r in hist["train_rewards"])
     ckpt = torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=False)
-    assert ckpt["iteration"] == 40 and ckpt["algo"] == algo
+    assert ckpt["iteration"] == 60 and ckpt["algo"] == algo
 
 
 def test_cli_writes_metrics_and_last_line(tmp_path):
@@ -104,8 +112,11 @@ def test_killed_run_resumes_and_completes(tmp_path):
     assert metrics["frames"] == 30 * 8 * 25
     assert [e["iteration"] for e in metrics["eval_history"]] == [0, 10, 20, 30]
     episodes = [r["episodes"] for r in metrics["train_rewards"]]
-    assert episodes == sorted(episodes) and episodes[-1] == 30 * 25 // 50 * 8
-    assert metrics["critic_updates"] == (30 - 2) * 8 + 2 * 8 * 0 or metrics["critic_updates"] > 0
+    assert all(b - a == 8 for a, b in zip(episodes, episodes[1:])), episodes
+    # the resumed run starts fresh episodes: at most the one cut by the kill is missing
+    assert 30 * 25 // 50 * 8 - 8 <= episodes[-1] <= 30 * 25 // 50 * 8
+    # the resumed part re-warms its (not checkpointed) replay buffer for warmup_iters = 2
+    assert metrics["critic_updates"] == (30 - 2) * 8 - 2 * 8
 
 
 @pytest.mark.parametrize("override, field", [
@@ -115,6 +126,7 @@ def test_killed_run_resumes_and_completes(tmp_path):
     ("env.hop2_subcarriers=-1", "env.hop2_subcarriers"),
     ("profile.batch_size=0", "profile.batch_size"),
     ("+env.num_devise=3", "env.num_devise"),
+    ("+algo.tau=0.1", "algo.tau"),
 ])
 def test_bad_config_is_refused_before_work(tmp_path, override, field):
     run = _cli(override, f"run_dir={tmp_path}", timeout=60)

@@ -31,14 +31,15 @@ Importing this module registers ``uavmec/TwoHopAoI-v0`` with Gymnasium
     # or without the explicit import, Gymnasium's "module:id" form:
     env = gym.make("uavmec.gym_env:uavmec/TwoHopAoI-v0", num_devices=9)
 
-Gymnasium ≥ 1.0 no longer loads ``gymnasium.envs`` plugin entry points, so there
-is no way (short of a ``.pth`` hack) to make the bare id work before some import.
+Gymnasium 1.x (1.4 here) has no plugin loader: the ``gymnasium.envs`` entry-point
+mechanism of 0.x was removed for 1.0, so a ``[project.entry-points."gymnasium.envs"]``
+table would have no effect and the bare id needs the import (or the "module:id" form).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 import gymnasium as gym
 import numpy as np
@@ -47,6 +48,9 @@ from gymnasium import spaces
 from tensordict import TensorDict
 
 from uavmec.env.config import KB_BITS, EnvConfig
+
+if TYPE_CHECKING:
+    from uavmec.env.two_hop import TwoHopAoIEnv
 
 __all__ = ["ENV_ID", "TwoHopAoIGymEnv", "observation_bounds", "register"]
 
@@ -206,7 +210,7 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
 
     # ------------------------------------------------------------------ API
     @property
-    def torch_env(self):
+    def torch_env(self) -> "TwoHopAoIEnv":
         """The wrapped :class:`~uavmec.env.two_hop.TwoHopAoIEnv` (batch size ``()``)."""
         return self._env
 

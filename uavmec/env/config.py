@@ -147,6 +147,10 @@ class EnvConfig:
             _check_real(key, getattr(self, key), low=0.0, low_open=True)
         for key in ("bs_height_m", "min_separation_m", "collision_penalty"):
             _check_real(key, getattr(self, key), low=0.0)
+        if abs(self.uav_altitude_m - self.bs_height_m) < 1.0:
+            # β₀ is the gain at 1 m: closer than that the far-field model (and |h|²) blows up
+            raise ConfigError("uav_altitude_m", f"must differ from bs_height_m = {self.bs_height_m}"
+                              f" by at least 1 m, got {self.uav_altitude_m}")
         for key in ("offload_ratio", "output_ratio"):
             _check_real(key, getattr(self, key), low=0.0, high=1.0)
         for key in ("task_data_kb", "task_cycles"):

@@ -72,8 +72,8 @@ class TwoHopAoIEnv(EnvBase):
         self._state: EnvState | None = None
         self._info: dict[str, Tensor] | None = None
         self._compiled = bool(compile)
-        self._simulate = torch.compile(self.simulate_slot, dynamic=False) if compile \
-            else self.simulate_slot
+        self._transition_fn = torch.compile(self._transition, dynamic=False) if compile \
+            else self._transition
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:
@@ -250,10 +250,10 @@ class TwoHopAoIEnv(EnvBase):
         if self.validate_actions:
             self._check_actions(uav_a, bs_a)
         randomness = self.draw_slot_randomness()
-        state, info = self._simulate(self._state, uav_a.to(self.dtype), bs_a.to(self.dtype),
-                                     randomness)
+        state, info, flat = self._transition_fn(self._state, uav_a.to(self.dtype),
+                                                bs_a.to(self.dtype), randomness)
         self._state, self._info = state, info
-        out = self._observe(state, info, reward=True)
+        out = self._to_tensordict(flat)
         truncated = (state.t >= self.cfg.episode_slots).unsqueeze(-1)
         self._write_done(out, torch.zeros_like(truncated), truncated)
         return out
@@ -395,31 +395,53 @@ class TwoHopAoIEnv(EnvBase):
         return new, info
 
     # ------------------------------------------------------------ observation
-    def _observe(self, s: EnvState, info: dict[str, Tensor], *, reward: bool = False
-                 ) -> TensorDict:
+    def observe_tensors(self, s: EnvState, info: dict[str, Tensor], *, reward: bool = False
+                        ) -> dict[str, Tensor]:
+        """Observations, state, rewards and info of state ``s`` as a flat dict (pure)."""
         c = self.cfg
-        bs = tuple(self.batch_size)
         t = s.t.to(self.dtype).unsqueeze(-1)
         aoi_uav = t - s.upload_gen.to(self.dtype)
         aoi_bs = t - s.deliver_gen.to(self.dtype)
         uav_obs = uav_observation(c, s, aoi_uav)
         bs_obs = bs_observation(c, s, aoi_bs, (info["uav_backlog_cycles"],
                                                info["hop2_backlog_bits"], info["bs_backlog_cycles"]))
-        full_info = dict(info)
-        full_info.update(aoi_uav=aoi_uav, aoi_bs=aoi_bs, uav_pos=s.uav_xy, dev_pos=s.dev_xy,
-                         stage=s.stage, owner=s.owner)
-        uav = {"observation": uav_obs}
-        bs_group = {"observation": bs_obs}
+        out = {f"info.{k}": v for k, v in info.items()}
+        out.update({"info.aoi_uav": aoi_uav, "info.aoi_bs": aoi_bs, "info.uav_pos": s.uav_xy,
+                    "info.dev_pos": s.dev_xy, "info.stage": s.stage, "info.owner": s.owner,
+                    "uav.observation": uav_obs, "bs.observation": bs_obs,
+                    "state": global_state(c, s, aoi_uav, aoi_bs, bs_obs)})
         if reward:
-            r_uav, r_bs = self.rewards(s, aoi_uav, aoi_bs, info["collisions"])
-            uav["reward"], bs_group["reward"] = r_uav, r_bs
+            out["uav.reward"], out["bs.reward"] = self.rewards(s, aoi_uav, aoi_bs,
+                                                               info["collisions"])
+        return out
+
+    def _transition(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
+                    randomness: tuple[Tensor, Tensor]
+                    ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
+        """One slot and its observation: the pure function ``compile=True`` compiles."""
+        state, info = self.simulate_slot(s, uav_a, bs_a, randomness)
+        return state, info, self.observe_tensors(state, info, reward=True)
+
+    def _to_tensordict(self, flat: dict[str, Tensor]) -> TensorDict:
+        c, bs = self.cfg, tuple(self.batch_size)
+        groups: dict[str, dict[str, Tensor]] = {"uav": {}, "bs": {}, "info": {}}
+        root: dict[str, Tensor] = {}
+        for key, v in flat.items():
+            head, _, leaf = key.partition(".")
+            if leaf:
+                groups[head][leaf] = v
+            else:
+                root[key] = v
         return TensorDict(
-            {"uav": TensorDict(uav, batch_size=(*bs, c.num_uavs)),
-             "bs": TensorDict(bs_group, batch_size=(*bs, 1)),
-             "state": global_state(c, s, aoi_uav, aoi_bs, bs_obs),
-             "info": TensorDict(full_info, batch_size=bs)},
+            {"uav": TensorDict(groups["uav"], batch_size=(*bs, c.num_uavs)),
+             "bs": TensorDict(groups["bs"], batch_size=(*bs, 1)),
+             "info": TensorDict(groups["info"], batch_size=bs), **root},
             batch_size=bs, device=self.device,
         )
+
+    def _observe(self, s: EnvState, info: dict[str, Tensor], *, reward: bool = False
+                 ) -> TensorDict:
+        return self._to_tensordict(self.observe_tensors(s, info, reward=reward))
 
     def rewards(self, s: EnvState, aoi_uav: Tensor, aoi_bs: Tensor, blocked: Tensor
                 ) -> tuple[Tensor, Tensor]:

@@ -155,6 +155,9 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     name = algo.pop("name", None)
     if name not in ("frl", "maddpg"):
         raise UsageError(f"`algo` must be one of frl, maddpg; got `{name}`")
+    for key, where in (("tau", "profile.tau"), ("seed", "seed"), ("device", "device")):
+        if key in algo:
+            raise UsageError(f"`algo.{key}` is not an algorithm key: set `{where}` instead")
     try:
         learner = make_learner(name, env_cfg, net=dict(profile.net), tau=float(profile.tau),
                                seed=seed, device=device, **algo)
@@ -190,6 +193,8 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     logger = _make_logger(logger_cfg or {"backend": "none"}, run_dir,
                           f"{name}-{profile.name}-seed{seed}")
     tracker = EpisodeTracker(profile.num_envs)
+    if history["train_rewards"]:  # resumed: keep counting; the episode cut by the kill is lost
+        tracker.completed = int(history["train_rewards"][-1]["episodes"])
     t0 = time.perf_counter()
 
     def evaluate(iteration: int) -> dict[str, Any]:

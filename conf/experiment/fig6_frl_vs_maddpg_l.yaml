@@ -1,0 +1,11 @@
+# @package _global_
+# Fig. 6 (SPEC §13): BS AoI vs L, FRL vs MADDPG, under PD-NOMA (a) and OFDMA (b), with
+# random and greedy references and the lower bound. The FRL runs are those of fig. 5.
+experiment_name: fig6_frl_vs_maddpg_l
+hydra:
+  sweeper:
+    params:
+      algo: frl,maddpg,random,greedy
+      env.hop2_subcarriers: 1,2,3
+      env.noma_users: 2,1
+      seed: 0,1,2

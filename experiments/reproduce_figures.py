@@ -1,0 +1,180 @@
+"""Reproduce every figure of SPEC §13 (``make reproduce-figures [PROFILE=quick|paper]``).
+
+Usage::
+
+    python experiments/reproduce_figures.py profile=quick [n_jobs=2] [experiments=fig1_rewards,...]
+        [aggregate_only=true] [results_dir=results] [figures_dir=figures] [docs=docs/results.md]
+        [<hydra override> ...]           # e.g. seed=0,1 or env.fading=false, passed to every sweep
+
+1. expands every experiment (``conf/experiment/*.yaml``) into its jobs and their cache
+   keys, so bad values are refused before any work and the total is known;
+2. runs each experiment's multirun as a subprocess,
+   ``python -m uavmec.sweep -m +experiment=<name> profile=<profile>`` (Hydra's joblib
+   launcher, ``n_jobs`` in parallel), logging to ``results/logs/``; runs shared by several
+   experiments run once (the second finds the record), an experiment whose runs are all
+   cached is only indexed;
+3. shows one progress bar over the unique runs of all experiments, advancing as records
+   appear under ``results/records/``;
+4. aggregates: ``figures/<experiment>.png|pdf`` and ``docs/results.md``.
+
+Interrupting it (or a crash) loses nothing finished: run it again and it resumes, an
+unfinished training run continuing from its checkpoint.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OPTIONS = {"profile": "quick", "n_jobs": "2", "experiments": "all", "aggregate_only": "false",
+           "results_dir": "results", "figures_dir": "figures", "docs": "docs/results.md",
+           "poll_s": "2"}
+
+
+def parse(argv: list[str]) -> tuple[dict[str, str], list[str]]:
+    """Own ``key=value`` options and the Hydra overrides passed through to every sweep."""
+    opts, passthrough = dict(OPTIONS), []
+    for a in argv:
+        key, eq, value = a.partition("=")
+        if not eq:
+            raise SystemExit(f"error: expected key=value, got `{a}` (see the module docstring)")
+        if key in opts:
+            opts[key] = value
+        else:
+            passthrough.append(a)
+    if opts["aggregate_only"].lower() not in ("true", "false"):
+        raise SystemExit(f"error: `aggregate_only` must be true or false, got "
+                         f"`{opts['aggregate_only']}`")
+    if not opts["n_jobs"].lstrip("-").isdigit():
+        raise SystemExit(f"error: `n_jobs` must be an integer, got `{opts['n_jobs']}`")
+    return opts, passthrough
+
+
+def _show(path: str | os.PathLike) -> str:
+    """``path`` relative to the repository root when inside it."""
+    p = Path(path).resolve()
+    return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
+
+
+def _tail(path: Path, n: int = 25) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-n:])
+    except OSError:
+        return ""
+
+
+def run_sweep(name: str, opts: dict[str, str], passthrough: list[str], keys: set[str],
+              store, bar, log: Path) -> int:
+    """One experiment's multirun as a subprocess; advances ``bar`` as records appear."""
+    cmd = [sys.executable, "-m", "uavmec.sweep", "-m", f"+experiment={name}",
+           f"profile={opts['profile']}", f"hydra.launcher.n_jobs={opts['n_jobs']}",
+           f"results_dir={opts['results_dir']}", *passthrough]
+    env = dict(os.environ, WANDB_MODE=os.environ.get("WANDB_MODE", "disabled"),
+               HYDRA_FULL_ERROR="1")
+    log.parent.mkdir(parents=True, exist_ok=True)
+    with open(log, "w") as fh:
+        fh.write("$ " + " ".join(cmd) + "\n")
+        fh.flush()
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True)
+        try:
+            while proc.poll() is None:
+                time.sleep(float(opts["poll_s"]))
+                done = len(keys & store.done_keys())
+                if done != bar.n:
+                    bar.update(done - bar.n)
+        except BaseException:
+            os.killpg(proc.pid, signal.SIGTERM)  # our own child's process group
+            proc.wait()
+            raise
+    bar.update(len(keys & store.done_keys()) - bar.n)
+    return proc.returncode
+
+
+def _command(argv: list[str] | None) -> str:
+    args = " ".join(sys.argv[1:] if argv is None else argv)
+    return f"python experiments/reproduce_figures.py {args}".rstrip()
+
+
+def _terminate(signum: int, frame) -> None:
+    raise SystemExit(128 + signum)  # unwinds through run_sweep, which stops the sweep
+
+
+def main(argv: list[str] | None = None) -> int:
+    opts, passthrough = parse(sys.argv[1:] if argv is None else argv)
+    if argv is None:
+        signal.signal(signal.SIGTERM, _terminate)
+    t0 = time.perf_counter()
+    from tqdm.auto import tqdm
+
+    from uavmec.experiments.figures import EXPERIMENTS, aggregate
+    from uavmec.experiments.runs import ResultStore, expand_experiment
+
+    names = list(EXPERIMENTS) if opts["experiments"] == "all" else opts["experiments"].split(",")
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        print(f"error: unknown experiment `{unknown[0]}`; choices: {', '.join(EXPERIMENTS)}",
+              file=sys.stderr)
+        return 2
+    store = ResultStore(Path(opts["results_dir"]))
+    profile = opts["profile"]
+    try:
+        plan = {n: expand_experiment(n, [f"profile={profile}", *passthrough]) for n in names}
+    except Exception as err:  # Hydra composition or a refused value: before any work
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    jobs = {j.key: j for js in plan.values() for j in js}
+    keys = set(jobs)
+    # the index label: the profile name, or name-<hash> when profile.* values are overridden
+    label = next(iter(jobs.values())).spec.profile_name if jobs else profile
+    cached = keys & store.done_keys()
+    trained = sum(j.spec.learned for j in jobs.values())
+    todo_trained = sum(j.spec.learned for k, j in jobs.items() if k not in cached)
+    print(f"profile {label}: {sum(map(len, plan.values()))} jobs in {len(names)} experiments, "
+          f"{len(keys)} unique runs ({trained} trained, {len(keys) - trained} heuristic "
+          f"evaluations); {len(cached)} cached, {todo_trained} trainings to run")
+    failures: list[tuple[str, Path]] = []
+    if opts["aggregate_only"].lower() != "true":
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        with tqdm(total=len(keys), initial=len(cached), unit="run", desc="reproduce",
+                  dynamic_ncols=True) as bar:
+            for name in names:
+                exp_keys = {j.key for j in plan[name]}
+                if exp_keys <= store.done_keys():  # nothing to run: index the cached records
+                    for j in plan[name]:
+                        store.add_to_index(j.spec.profile_name, name, j.key,
+                                           {"label": j.spec.label(), "overrides": list(j.overrides)})
+                    continue
+                bar.set_postfix_str(name)
+                log = store.root / "logs" / f"{stamp}-{profile}-{name}.log"
+                rc = run_sweep(name, opts, passthrough, keys, store, bar, log)
+                if rc != 0:
+                    failures.append((name, log))
+                    bar.write(f"{name}: sweep failed (exit {rc}); log {_show(log)}\n{_tail(log)}")
+    computed = len((keys & store.done_keys()) - cached)
+    out = aggregate(profile=label, results_dir=opts["results_dir"],
+                    figures_dir=opts["figures_dir"], docs=opts["docs"] or None,
+                    experiments=names,
+                    meta={"wall_s": time.perf_counter() - t0, "computed": computed,
+                          "cached": len(cached), "command": _command(argv)})
+    for name, (png, _) in out["figures"].items():
+        miss = len(out["missing"][name])
+        print(f"{name}: {out['records'][name]} records"
+              f"{f', {miss} missing' if miss else ''} -> {_show(png)} (+ .pdf)")
+    if out["docs"]:
+        print(f"wrote {_show(out['docs'])}")
+    print(f"total wall time {(time.perf_counter() - t0) / 60:.1f} min")
+    if failures:
+        print(f"{len(failures)} sweep(s) failed: {', '.join(n for n, _ in failures)}; "
+              "rerun to retry (finished runs are kept)", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,319 @@
+"""Experiment configs, the result cache, a real joblib multirun, and the figure glue."""
+
+from __future__ import annotations
+
+import importlib.util
+import itertools
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from uavmec.analysis.results import RunRecord, make_record
+from uavmec.experiments import figures as XF
+from uavmec.experiments import runs as R
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+ALL4 = ("frl", "maddpg", "random", "greedy")
+SEEDS = (0, 1, 2)
+
+# experiment → (keys of the tuple, the intended set of (algo, *axes, seed))
+EXPECTED = {
+    "fig1_rewards": ((), set(itertools.product(ALL4, SEEDS))),
+    "fig2_trajectories": (("num_devices",), set(itertools.product(("frl",), (9, 18), SEEDS))),
+    "fig3_aoi_vs_k": (("num_devices", "hop1_subcarriers"),
+                      set(itertools.product(("frl", "random", "greedy"), (9, 15, 18), (2, 4),
+                                            SEEDS))),
+    "fig4_uav_compute": (("num_devices", "uav_compute"),
+                         set(itertools.product(ALL4, (9, 15, 18), (True, False), SEEDS))),
+    "fig5_noma_vs_ofdma": (("hop2_subcarriers", "noma_users"),
+                           set(itertools.product(("frl", "random", "greedy"), (1, 2, 3), (2, 1),
+                                                 SEEDS))),
+    "fig6_frl_vs_maddpg_l": (("hop2_subcarriers", "noma_users"),
+                             set(itertools.product(ALL4, (1, 2, 3), (2, 1), SEEDS))),
+}
+TINY = ["env.num_devices=4", "env.num_uavs=2", "env.episode_slots=12", "profile=smoke",
+        "profile.eval_episodes=2"]
+
+
+def tup(job: R.Job, axes: tuple[str, ...]) -> tuple:
+    return (job.spec.algo, *(getattr(job.spec.env, a) for a in axes), job.spec.seed)
+
+
+@pytest.fixture(scope="module")
+def plan() -> dict[str, list[R.Job]]:
+    return {name: R.expand_experiment(name) for name in EXPECTED}
+
+
+# ----------------------------------------------------------------------------- configs
+def test_experiment_list_matches_figures():
+    assert R.list_experiments() == sorted(EXPECTED) == sorted(XF.EXPERIMENTS)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_experiment_composes_with_sweeper_params(name):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("sweep", overrides=[f"+experiment={name}"], return_hydra_config=True)
+    assert cfg.experiment_name == name
+    params = OmegaConf.to_container(cfg.hydra.sweeper.params)
+    assert "seed" in params and "algo" in params
+    assert cfg.hydra.launcher._target_.endswith("JoblibLauncher")
+    assert cfg.hydra.launcher.n_jobs == 2
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_experiment_expands_to_intended_runs(name, plan):
+    axes, want = EXPECTED[name]
+    jobs = plan[name]
+    assert len(jobs) == len(want)
+    assert {tup(j, axes) for j in jobs} == want
+    assert len({j.key for j in jobs}) == len(jobs)  # different configs, different keys
+    # everything not on an axis is the default scenario
+    for j in jobs:
+        env = j.spec.env
+        for key, default in (("num_devices", 15), ("hop1_subcarriers", 4),
+                             ("hop2_subcarriers", 3), ("noma_users", 2), ("uav_compute", True)):
+            if key not in axes:
+                assert getattr(env, key) == default, (name, key)
+        assert j.spec.profile["name"] == "quick"
+
+
+def test_fast_expansion_equals_hydra_compose():
+    over = ["profile=smoke", "env.noma_users=1", "seed=4"]
+    fast = R.expand_experiment("fig1_rewards", over)
+    exact = R.expand(["+experiment=fig1_rewards", *over], exact=True)
+    assert [j.overrides for j in fast] == [j.overrides for j in exact]
+    assert [j.key for j in fast] == [j.key for j in exact]
+
+
+def test_identical_runs_share_a_key(plan):
+    def key(name, algo, seed, **env):
+        hits = [j for j in plan[name] if j.spec.algo == algo and j.spec.seed == seed
+                and all(getattr(j.spec.env, k) == v for k, v in env.items())]
+        assert len(hits) == 1, (name, algo, env)
+        return hits[0].key
+
+    for algo in ("frl", "maddpg", "greedy"):
+        default = key("fig1_rewards", algo, 0)
+        assert default == key("fig4_uav_compute", algo, 0, num_devices=15, uav_compute=True)
+        assert default == key("fig6_frl_vs_maddpg_l", algo, 0, hop2_subcarriers=3, noma_users=2)
+    assert key("fig2_trajectories", "frl", 1, num_devices=18) == key(
+        "fig3_aoi_vs_k", "frl", 1, num_devices=18, hop1_subcarriers=4)
+    assert key("fig5_noma_vs_ofdma", "frl", 2, hop2_subcarriers=1, noma_users=1) == key(
+        "fig6_frl_vs_maddpg_l", "frl", 2, hop2_subcarriers=1, noma_users=1)
+    # the union is what reproduce_figures runs
+    unique = {j.key: j for js in plan.values() for j in js}
+    assert len(unique) == 159 and sum(j.spec.learned for j in unique.values()) == 75
+
+
+def test_key_ignores_names_and_dirs_but_not_settings():
+    base = R.expand(["algo=frl", *TINY])[0].key
+    assert R.expand(["algo=frl", *TINY, "experiment_name=other", "results_dir=/tmp/x",
+                     "device=cuda", "threads=4", "logger=csv"])[0].key == base
+    assert R.expand(["algo=frl", *TINY, "env.area_m=200"])[0].key == base  # 200 == 200.0
+    assert R.expand(["algo=frl", *TINY, "seed=1"])[0].key != base
+    assert R.expand(["algo=maddpg", *TINY])[0].key != base
+    assert R.expand(["algo=frl", *TINY, "algo.federation_weight=1.0"])[0].key != base
+    assert R.expand(["algo=frl", *TINY, "profile.iterations=25"])[0].key != base
+    assert R.expand(["algo=frl", *TINY, "env.fading=false"])[0].key != base
+    # env=ofdma is env.noma_users=1
+    assert R.expand(["env=ofdma", "seed=3"])[0].key == R.expand(["env.noma_users=1", "seed=3"])[0].key
+    # heuristics do not depend on training settings: shared by the quick and paper profiles
+    g = R.expand(["algo=greedy", "profile=quick"])[0].key
+    assert g == R.expand(["algo=greedy", "profile=paper"])[0].key
+    assert R.expand(["algo=frl", "profile=quick"])[0].key != R.expand(
+        ["algo=frl", "profile=paper"])[0].key
+    # index labels: the stock profile by name, a modified one by name and hash
+    assert R.expand(["profile=paper"])[0].spec.profile_name == "paper"
+    label = R.expand(["profile=quick", "profile.iterations=60"])[0].spec.profile_name
+    assert label.startswith("quick-") and len(label) == len("quick-") + 8
+
+
+def test_command_line_replaces_an_experiment_axis():
+    jobs = R.expand_experiment("fig3_aoi_vs_k", ["env.hop1_subcarriers=2,4,8", "seed=0,1,2,3,4",
+                                                 "algo=frl"])
+    assert len(jobs) == 3 * 3 * 5
+    assert {j.spec.env.hop1_subcarriers for j in jobs} == {2, 4, 8}
+
+
+def test_slurm_launcher_composes():
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("sweep", overrides=["+experiment=fig3_aoi_vs_k", "hydra/launcher=slurm",
+                                          "hydra.launcher.partition=cpu"],
+                      return_hydra_config=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_.endswith("SlurmLauncher")
+    assert launcher.partition == "cpu" and launcher.timeout_min > 0 and launcher.cpus_per_task >= 1
+
+
+# ----------------------------------------------------------------------------- the cache
+def tiny_cfg(tmp_path: Path, *extra: str):
+    with R.compose_context():
+        return compose("sweep", overrides=[*TINY, f"results_dir={tmp_path}", *extra])
+
+
+def test_second_run_is_a_skip(tmp_path):
+    cfg = tiny_cfg(tmp_path, "algo=greedy", "experiment_name=t")
+    first = R.run_job(cfg)
+    path = R.ResultStore(tmp_path).record_path(first["key"])
+    stamp = path.stat().st_mtime_ns
+    second = R.run_job(cfg)
+    assert (first["status"], second["status"]) == ("ran", "cached")
+    assert second["key"] == first["key"] and second["aoi_bs"] == first["aoi_bs"]
+    assert path.stat().st_mtime_ns == stamp
+    rec = RunRecord.from_dict(json.loads(path.read_text()))
+    assert rec.algo == "greedy" and rec.extra["key"] == first["key"] and rec.trajectory
+    assert rec.lower_bound_bs is not None and rec.eval_rewards is not None
+    store = R.ResultStore(tmp_path)
+    label = R.spec_from_cfg(cfg).profile_name
+    assert label.startswith("smoke-")  # profile.eval_episodes is overridden
+    assert store.index_keys(label, "t") == [first["key"]]
+
+
+def test_partial_state_is_not_a_finished_record(tmp_path):
+    cfg = tiny_cfg(tmp_path, "algo=random")
+    spec = R.spec_from_cfg(cfg)
+    store = R.ResultStore(tmp_path)
+    path = store.record_path(spec.key)
+    path.parent.mkdir(parents=True)
+    (path.parent / f".{path.name}.abc123.tmp").write_text('{"algo": "ran')  # interrupted write
+    assert not store.is_done(spec.key) and spec.key not in store.done_keys()
+    path.write_text('{"algo": "random", "seed": 0')  # truncated
+    assert store.load(spec.key) is None and not store.is_done(spec.key)
+    path.write_text(json.dumps({"algo": "random"}))  # valid JSON, not a record
+    assert not store.is_done(spec.key)
+    assert R.run_job(cfg)["status"] == "ran"
+    assert store.is_done(spec.key)
+
+
+def test_unfinished_training_resumes_then_cleans_up(tmp_path, monkeypatch):
+    import uavmec.training.loop as loop
+
+    calls = []
+    real_train = loop.train
+
+    def killed(*args, **kwargs):
+        calls.append(kwargs["resume"])
+        ckpt = Path(kwargs["run_dir"]) / "checkpoints" / "last.pt"
+        ckpt.parent.mkdir(parents=True, exist_ok=True)
+        ckpt.write_bytes(b"partial")
+        raise KeyboardInterrupt  # killed mid-run
+
+    cfg = tiny_cfg(tmp_path, "algo=frl", "profile.iterations=2", "profile.warmup_iters=1",
+                   "profile.updates_per_iter=1", "profile.num_envs=2",
+                   "profile.checkpoint_every=1")
+    store = R.ResultStore(tmp_path)
+    key = R.spec_from_cfg(cfg).key
+    monkeypatch.setattr(loop, "train", killed)
+    with pytest.raises(KeyboardInterrupt):
+        R.run_job(cfg)
+    assert not store.is_done(key) and (store.run_dir(key) / "checkpoints" / "last.pt").exists()
+
+    def resumed(*args, **kwargs):
+        calls.append(kwargs["resume"])
+        (Path(kwargs["run_dir"]) / "checkpoints" / "last.pt").unlink()  # the partial file is not a real checkpoint: train afresh
+        return real_train(*args, **kwargs)
+
+    monkeypatch.setattr(loop, "train", resumed)
+    out = R.run_job(cfg)
+    assert out["status"] == "ran" and calls == [True, True]
+    rec = store.load(key)
+    assert rec.algo == "frl" and rec.train_rewards and set(rec.train_rewards) == {"uav", "bs"}
+    assert rec.trajectory and rec.extra["profile"] == "smoke"
+    assert not (store.run_dir(key) / "checkpoints").exists()  # removed once the record exists
+    assert R.run_job(cfg)["status"] == "cached"
+
+
+# ----------------------------------------------------------------------------- multirun
+def test_tiny_joblib_multirun_is_aggregated(tmp_path):
+    cmd = [sys.executable, "-m", "uavmec.sweep", "-m", "algo=greedy,random", *TINY,
+           "hydra.launcher.n_jobs=2", f"results_dir={tmp_path}", "experiment_name=tiny"]
+    env = dict(os.environ, WANDB_MODE="disabled")
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=240)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-3000:]
+    store = R.ResultStore(tmp_path)
+    label = R.expand(TINY)[0].spec.profile_name
+    keys = store.index_keys(label, "tiny")
+    assert len(keys) == 2 and len(store.done_keys()) == 2
+    records, missing = XF.figure_records(store, label, "tiny")
+    assert not missing and sorted(r.algo for r in records) == ["greedy", "random"]
+    sweeps = list((tmp_path / "sweeps" / "tiny").glob("*/multirun.yaml"))
+    assert sweeps and "JoblibLauncher" in sweeps[0].read_text()
+
+
+# ----------------------------------------------------------------------------- figures
+def synthetic(job: R.Job) -> RunRecord:
+    s, e = job.spec, job.spec.env
+    base = {"frl": 6.0, "maddpg": 8.0, "greedy": 10.0, "random": 25.0}[s.algo]
+    aoi = base + 0.3 * e.num_devices - 0.5 * e.hop1_subcarriers - 0.4 * e.hop2_subcarriers \
+        + (1.0 if e.noma_users == 1 else 0.0) + (0.5 if not e.uav_compute else 0.0) + 0.2 * s.seed
+    kw = {}
+    if s.learned:
+        kw["train_rewards"] = {"uav": [-3.0 + 0.05 * i for i in range(12)],
+                               "bs": [-5.0 + 0.1 * i + 0.1 * s.seed for i in range(12)]}
+    kw["eval_rewards"] = {"uav": -aoi / 10, "bs": -aoi / 8}
+    m, k = e.num_uavs, e.num_devices
+    kw["trajectory"] = {"uav_xy": [[[30.0 + 35 * j + t, 100.0 + t] for j in range(m)]
+                                   for t in range(5)],
+                        "devices": [[10.0 + 10 * i, 50.0 + 5 * (i % 3)] for i in range(k)],
+                        "bs": [100.0, 100.0], "coverage_radius_m": 60.0}
+    return make_record(algo=s.algo, seed=s.seed, cfg=e, aoi_uav=aoi / 2, aoi_bs=aoi,
+                       wall_s=1.0, extra={"key": job.key}, **kw)
+
+
+def load_reproduce():
+    spec = importlib.util.spec_from_file_location("reproduce_figures",
+                                                  ROOT / "experiments" / "reproduce_figures.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
+    store = R.ResultStore(tmp_path / "results")
+    for name, jobs in plan.items():
+        for j in jobs:
+            if not store.is_done(j.key):
+                store.save(j.key, synthetic(j))
+    mod = load_reproduce()
+    figs, docs = tmp_path / "figs", tmp_path / "docs" / "results.md"
+    rc = mod.main(["profile=quick", "aggregate_only=false", f"results_dir={store.root}",
+                   f"figures_dir={figs}", f"docs={docs}"])  # everything cached: index only
+    assert rc == 0
+    for name in EXPECTED:
+        assert len(store.index_keys("quick", name)) == len(plan[name])
+        png, pdf = figs / f"{name}.png", figs / f"{name}.pdf"
+        assert png.read_bytes()[:4] == b"\x89PNG" and pdf.read_bytes()[:4] == b"%PDF"
+    text = docs.read_text()
+    for part in ("Headline claims", "FRL vs MADDPG", "UAV compute vs relay-only",
+                 "PD-NOMA", "Communication overhead", "How this was produced",
+                 "total wall time", "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)"):
+        assert part in text, part
+    assert "159 unique runs (75 trained" in text
+
+
+def test_aggregate_reports_missing_and_survives_empty(tmp_path):
+    store = R.ResultStore(tmp_path)
+    store.add_to_index("quick", "fig1_rewards", "0123456789abcdef")  # indexed, never finished
+    out = XF.aggregate(profile="quick", results_dir=tmp_path, figures_dir=tmp_path / "f",
+                       docs=tmp_path / "r.md", experiments=["fig1_rewards", "fig2_trajectories"])
+    assert out["missing"]["fig1_rewards"] == ["0123456789abcdef"]
+    assert (tmp_path / "f" / "fig2_trajectories.pdf").exists()
+    assert any("no records" in n for n in out["notes"]["fig2_trajectories"])
+
+
+def test_reproduce_refuses_bad_input_before_work(tmp_path, capsys):
+    mod = load_reproduce()
+    assert mod.main(["experiments=fig9", f"results_dir={tmp_path}"]) == 2
+    assert mod.main(["env.num_devices=0", "experiments=fig1_rewards",
+                     f"results_dir={tmp_path}"]) == 2
+    assert "num_devices" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        mod.parse(["profile"])
+    assert not (tmp_path / "records").exists()

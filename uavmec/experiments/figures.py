@@ -1,0 +1,246 @@
+"""Aggregation of the cached run records into every figure of SPEC §13 and ``docs/results.md``.
+
+Each experiment (``conf/experiment/<name>.yaml``) has one figure,
+``figures/<name>.png`` and ``.pdf``, drawn by :mod:`uavmec.plotting.figures` from the
+records its index lists (``results/index/<profile>/<name>/``): every run that a
+sweep of that experiment at that profile asked for, whether it ran then or was
+found in the cache. Curves are means over seeds with 95 % Student-t bands
+(:mod:`uavmec.analysis.stats`); random, greedy and the analytic lower bound are
+reference curves. ``docs/results.md`` gets the headline claims measured next to
+the paper's, the results and overhead tables (SPEC §7, §12), one table per figure
+and how the reproduction was run.
+
+``python -m uavmec.experiments.figures profile=quick`` re-aggregates without running
+anything (same keys as ``experiments/reproduce_figures.py``).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import os
+import platform
+import sys
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+from omegaconf import OmegaConf
+
+from uavmec.analysis.results import RunRecord
+from uavmec.env.config import EnvConfig
+from uavmec.experiments.runs import CONF_DIR, ROOT, ResultStore, resolve_path
+from uavmec.io import atomic_write_text
+
+__all__ = ["FigureSpec", "FIGURES", "EXPERIMENTS", "figure_records", "write_figure",
+           "results_page", "aggregate", "actor_presets", "machine_description", "main"]
+
+Paths = tuple[Path, Path]
+REFS = ("random", "greedy")
+
+
+def _plot():
+    from uavmec.plotting import figures as F
+
+    return F
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure: its experiment, how to draw it, its caption and the table's group keys."""
+
+    experiment: str
+    caption: str
+    draw: Callable[[Sequence[RunRecord], Path], Paths]
+    table_by: tuple[str, ...] = ("algo",)
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+
+FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
+    FigureSpec("fig1_rewards", "Fig. 1: return per training episode, FRL vs MADDPG",
+               lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg"), references=REFS),
+               ("algo",)),
+    FigureSpec("fig2_trajectories", "Fig. 2: FRL UAV trajectories, K = 9 and K = 18",
+               lambda r, p: _plot().fig2_trajectories(r, p, num_devices=(9, 18), algos=("frl",)),
+               ("algo", "env.num_devices")),
+    FigureSpec("fig3_aoi_vs_k", "Fig. 3: mean AoI at the UAVs and at the BS vs K, per F",
+               lambda r, p: _plot().fig3_aoi_vs_devices(r, p, algo="frl", references=REFS),
+               ("algo", "env.hop1_subcarriers", "env.num_devices")),
+    FigureSpec("fig4_uav_compute", "Fig. 4: AoI vs K with UAV compute and relay-only",
+               lambda r, p: _plot().fig4_uav_compute(r, p, algos=("frl", "maddpg"),
+                                                     references=REFS),
+               ("algo", "env.uav_compute", "env.num_devices")),
+    FigureSpec("fig5_noma_vs_ofdma", "Fig. 5: AoI vs L, PD-NOMA vs OFDMA",
+               lambda r, p: _plot().fig5_aoi_vs_hop2(r, p, algo="frl", references=REFS),
+               ("algo", "env.noma_users", "env.hop2_subcarriers")),
+    FigureSpec("fig6_frl_vs_maddpg_l", "Fig. 6: BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA",
+               lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
+               ("algo", "env.noma_users", "env.hop2_subcarriers")),
+)}
+EXPERIMENTS = tuple(FIGURES)
+
+
+def figure_records(store: ResultStore, profile: str, experiment: str
+                   ) -> tuple[list[RunRecord], list[str]]:
+    """The records indexed for ``experiment`` at ``profile``, and indexed keys without one."""
+    return store.records(store.index_keys(profile, experiment))
+
+
+def write_figure(experiment: str, records: Sequence[RunRecord], figures_dir: str | Path
+                 ) -> tuple[Paths, list[str]]:
+    """Draw one experiment's figure as PNG and PDF; returns the paths and the plot warnings."""
+    spec = FIGURES[experiment]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        paths = spec.draw(list(records), resolve_path(figures_dir) / experiment)
+    return paths, [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
+
+
+def actor_presets(config_dir: str | Path = CONF_DIR) -> dict[str, tuple[int, ...]]:
+    """Actor hidden widths of every ``conf/profile/*.yaml`` (for the overhead table)."""
+    out = {}
+    for p in sorted(Path(config_dir, "profile").glob("*.yaml")):
+        node = OmegaConf.load(p)
+        out[str(node.get("name", p.stem))] = tuple(int(h) for h in node.net.actor_hidden)
+    order = {"smoke": 0, "quick": 1, "paper": 2}
+    return dict(sorted(out.items(), key=lambda kv: (order.get(kv[0], 9), kv[0])))
+
+
+def machine_description() -> str:
+    """CPU model, core count, OS, Python and torch versions."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        import torch
+
+        torch_v = torch.__version__
+    except ImportError:  # pragma: no cover
+        torch_v = "?"
+    return (f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
+            f"Python {platform.python_version()}, torch {torch_v}")
+
+
+def _minutes(s: float) -> str:
+    return f"{s / 60:.1f} min" if s < 5400 else f"{s / 3600:.2f} h"
+
+
+def _rel(path: Path, start: Path) -> str:
+    return os.path.relpath(path, start).replace(os.sep, "/")
+
+
+def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, profile: str,
+                 figure_paths: Mapping[str, Paths], docs_path: Path,
+                 meta: Mapping[str, Any] | None = None,
+                 notes: Mapping[str, Sequence[str]] | None = None) -> str:
+    """The markdown of ``docs/results.md`` (see the module docstring)."""
+    from uavmec.plotting.figures import results_markdown, results_table_markdown
+
+    meta = dict(meta or {})
+    unique: dict[str, RunRecord] = {}
+    for recs in by_experiment.values():
+        for r in recs:
+            unique.setdefault(str(r.extra.get("key", id(r))), r)
+    records = list(unique.values())
+    figs = {FIGURES[e].caption: _rel(figure_paths[e][0], docs_path.parent)
+            for e in by_experiment if e in figure_paths}
+    page = results_markdown(records, title=f"Results (profile `{profile}`)",
+                            overhead_cfg=EnvConfig(), actor_presets=actor_presets(),
+                            figures=figs)
+    learned = [r for r in records if r.algo in ("frl", "maddpg")]
+    compute_s = math.fsum(r.wall_s for r in records)
+    command = meta.get("command") or (f"make reproduce-figures PROFILE={profile}` "
+                                      f"(`python experiments/reproduce_figures.py profile={profile}")
+    lines = ["## How this was produced", "",
+             f"* command: `{command}`",
+             f"* written: {meta.get('date') or _dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC",
+             f"* machine: {meta.get('machine') or machine_description()}"]
+    if "wall_s" in meta:
+        lines.append(f"* total wall time of this reproduction: {_minutes(float(meta['wall_s']))}"
+                     f" ({meta.get('computed', '?')} runs computed now, "
+                     f"{meta.get('cached', '?')} found in the cache)")
+    lines += [f"* {len(records)} unique runs ({len(learned)} trained, "
+              f"{len(records) - len(learned)} heuristic evaluations); their own wall time "
+              f"summed: {_minutes(compute_s)}",
+              "* every point: mean over seeds ± 95 % Student-t half-width (n/a with one seed); "
+              "the lower bound is SPEC §11's long-run bound, computed, not run", ""]
+    lines += ["| experiment | runs | seeds | trained | missing |", "|---|---:|---:|---:|---:|"]
+    for e, recs in by_experiment.items():
+        missing = len((meta.get("missing") or {}).get(e, ()))
+        lines.append(f"| {e} | {len(recs)} | {len({r.seed for r in recs})} | "
+                     f"{sum(r.algo in ('frl', 'maddpg') for r in recs)} | {missing} |")
+    lines.append("")
+    head, sep, tail = page.partition("\n## ")  # the block goes before the first section
+    block = "\n".join(lines)
+    page = f"{head.rstrip()}\n\n{block}\n## {tail}" if sep else f"{page}\n{block}"
+    extra = ["", "## Per-figure tables", ""]
+    for e, recs in by_experiment.items():
+        extra += [f"### {FIGURES[e].caption}", ""]
+        extra.append(results_table_markdown(recs, by=FIGURES[e].table_by) if recs
+                     else "_no records_")
+        for n in (notes or {}).get(e, ()):
+            extra.append(f"\n> note: {n}")
+        extra.append("")
+    return page.rstrip() + "\n" + "\n".join(extra).rstrip() + "\n"
+
+
+def aggregate(*, profile: str, results_dir: str | Path = "results",
+              figures_dir: str | Path = "figures", docs: str | Path | None = "docs/results.md",
+              experiments: Sequence[str] | None = None,
+              meta: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Write every figure (PNG + PDF) and, if ``docs``, the results page.
+
+    Returns ``{"figures": {experiment: (png, pdf)}, "records": {experiment: n},
+    "missing": {experiment: [keys]}, "notes": {experiment: [warnings]}, "docs": path}``.
+    """
+    store = ResultStore(Path(results_dir))
+    names = list(experiments or EXPERIMENTS)
+    by_exp, missing, paths, notes = {}, {}, {}, {}
+    for e in names:
+        recs, miss = figure_records(store, profile, e)
+        by_exp[e], missing[e] = recs, miss
+        paths[e], notes[e] = write_figure(e, recs, figures_dir)
+    out: dict[str, Any] = {"figures": paths, "records": {e: len(r) for e, r in by_exp.items()},
+                           "missing": missing, "notes": notes, "docs": None}
+    if docs:
+        docs_path = resolve_path(docs)
+        page = results_page(by_exp, profile=profile, figure_paths=paths, docs_path=docs_path,
+                            meta={**dict(meta or {}), "missing": missing}, notes=notes)
+        out["docs"] = atomic_write_text(docs_path, page)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m uavmec.experiments.figures profile=quick [figures_dir=…] [docs=…]``."""
+    args = {"profile": "quick", "results_dir": "results", "figures_dir": "figures",
+            "docs": "docs/results.md", "experiments": "all"}
+    for a in (sys.argv[1:] if argv is None else argv):
+        k, eq, v = a.partition("=")
+        if not eq or k not in args:
+            print(f"error: expected key=value with key in {', '.join(args)}; got `{a}`",
+                  file=sys.stderr)
+            return 2
+        args[k] = v
+    exps = None if args["experiments"] == "all" else args["experiments"].split(",")
+    bad = [e for e in exps or () if e not in FIGURES]
+    if bad:
+        print(f"error: unknown experiment `{bad[0]}`; choices: {', '.join(EXPERIMENTS)}",
+              file=sys.stderr)
+        return 2
+    out = aggregate(profile=args["profile"], results_dir=args["results_dir"],
+                    figures_dir=args["figures_dir"], docs=args["docs"] or None, experiments=exps)
+    for e, (png, _) in out["figures"].items():
+        print(f"{e}: {out['records'][e]} records -> {_rel(png, ROOT)} (+ .pdf)")
+    if out["docs"]:
+        print(f"wrote {_rel(Path(out['docs']), ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

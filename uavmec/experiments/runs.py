@@ -1,0 +1,434 @@
+"""Run expansion, the result cache keyed by resolved config, and running one job.
+
+A *job* is one composed ``conf/sweep.yaml`` config: an algorithm (learned —
+``frl``, ``maddpg`` — or a heuristic — ``random``, ``greedy``, ``static``, which
+are evaluated only), an environment, a profile and a seed. Its result is one
+run record (:mod:`uavmec.analysis.results`) stored under a **key**: the first 16
+hex digits of the SHA-256 of the canonical JSON of what determines the result:
+
+* learned: the resolved ``algo`` node, the full validated env config, the resolved
+  ``profile`` node, ``seed`` and ``eval_seed_offset``;
+* heuristic: the ``algo`` node, the env config, ``profile.eval_episodes``, ``seed``
+  and ``eval_seed_offset`` (training hyper-parameters cannot change its result,
+  so heuristic records are shared by the quick and paper profiles).
+
+The experiment name, output folders, ``device``, ``threads`` and the logger are
+not part of the key, so identical runs requested by several figures run once.
+Numbers are canonicalised (``200`` and ``200.0`` hash alike) and ``env=ofdma``
+hashes like ``env.noma_users=1``.
+
+Layout under ``results_dir`` (default ``results/`` at the repository root)::
+
+    records/<key>.json                         finished run record (atomic write)
+    runs/<key>/                                training run dir (checkpoint while unfinished)
+    index/<profile>/<experiment>/<key>.json    which runs an experiment asked for (<profile>:
+                                               the name, or name-<hash> if overridden)
+    sweeps/<experiment>/<time>/                Hydra multirun folders (logs, configs)
+
+A job whose record exists (and parses as a valid record) is skipped; an
+unfinished training run resumes from ``runs/<key>/checkpoints/last.pt``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import functools
+import hashlib
+import json
+import math
+import os
+import platform
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Mapping, Sequence
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import DictConfig, OmegaConf
+
+from uavmec.analysis.results import RunRecord, make_record
+from uavmec.cli import UsageError
+from uavmec.env.config import ConfigError, EnvConfig
+from uavmec.io import atomic_write_json
+
+__all__ = [
+    "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "KEY_VERSION",
+    "RunSpec", "Job", "ResultStore", "spec_from_cfg", "canonical", "resolve_path", "profile_label",
+    "expand", "expand_experiment", "list_experiments", "run_job", "compose_context",
+]
+
+ROOT = Path(__file__).resolve().parents[2]
+"""The repository root (the folder that holds ``conf/``)."""
+CONF_DIR = ROOT / "conf"
+LEARNED_ALGOS = ("frl", "maddpg")
+HEURISTIC_ALGOS = ("random", "greedy", "static")
+KEY_VERSION = 1
+"""Bumped when a change of the code makes old records incomparable."""
+
+# Heuristics are `algo` options of the sweep app only (the training CLI refuses them):
+# registered here rather than as conf/algo/*.yaml files.
+_cs = ConfigStore.instance()
+for _name in HEURISTIC_ALGOS:
+    _cs.store(group="algo", name=_name, node={"name": _name})
+
+
+def resolve_path(path: str | os.PathLike) -> Path:
+    """``path`` as given if absolute, else relative to the repository root."""
+    p = Path(path)
+    return p if p.is_absolute() else ROOT / p
+
+
+if not OmegaConf.has_resolver("uavmec.path"):
+    OmegaConf.register_new_resolver("uavmec.path", lambda p: str(resolve_path(str(p))))
+
+
+# ----------------------------------------------------------------------------- keys
+def canonical(obj: Any) -> Any:
+    """JSON-ready copy with every non-bool number as a float and tuples as lists."""
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, (int, float)):
+        f = float(obj)
+        return f if math.isfinite(f) else repr(f)
+    if isinstance(obj, Mapping):
+        return {str(k): canonical(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(obj, (list, tuple)):
+        return [canonical(v) for v in obj]
+    raise TypeError(f"cannot hash a {type(obj).__name__} in a run config: {obj!r}")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What determines one run's result (see the module docstring)."""
+
+    algo: str
+    algo_config: dict[str, Any]
+    env: EnvConfig
+    profile: dict[str, Any]
+    seed: int
+    eval_seed_offset: int = 1_000_003
+
+    @property
+    def learned(self) -> bool:
+        return self.algo in LEARNED_ALGOS
+
+    @property
+    def eval_episodes(self) -> int:
+        return int(self.profile["eval_episodes"])
+
+    @property
+    def profile_name(self) -> str:
+        """The profile's index label: its name, or ``<name>-<hash>`` if it was modified."""
+        return profile_label(self.profile)
+
+    def payload(self) -> dict[str, Any]:
+        """The hashed content."""
+        out: dict[str, Any] = {"v": KEY_VERSION, "algo": self.algo_config,
+                               "env": self.env.to_dict(), "seed": self.seed,
+                               "eval_seed_offset": self.eval_seed_offset}
+        if self.learned:
+            out["profile"] = self.profile
+        else:
+            out["eval_episodes"] = self.eval_episodes
+        return canonical(out)
+
+    @property
+    def key(self) -> str:
+        return _digest(self.payload())
+
+    def label(self) -> str:
+        """Short human description, e.g. ``frl K=15 F=4 L=3 noma=2 seed=0``."""
+        e = self.env
+        mode = "" if e.uav_compute else " relay-only"
+        return (f"{self.algo} K={e.num_devices} F={e.hop1_subcarriers} L={e.hop2_subcarriers} "
+                f"noma={e.noma_users}{mode} seed={self.seed}")
+
+
+def _digest(obj: Any, n: int = 16) -> str:
+    text = json.dumps(canonical(obj), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:n]
+
+
+@functools.lru_cache(maxsize=None)
+def _stock_profile(name: str, config_dir: str) -> str | None:
+    path = Path(config_dir) / "profile" / f"{name}.yaml"
+    if not path.is_file():
+        return None
+    return _digest(OmegaConf.to_container(OmegaConf.load(path), resolve=True))
+
+
+def profile_label(profile: Mapping[str, Any], *, config_dir: str | Path = CONF_DIR) -> str:
+    """``quick`` for the stock ``conf/profile/quick.yaml``; ``quick-<8 hex>`` once any of its
+    values is overridden, so that indexes never mix training budgets under one name."""
+    name = str(profile.get("name", "custom"))
+    if _stock_profile(name, str(config_dir)) == _digest(profile):
+        return name
+    return f"{name}-{_digest(profile, 8)}"
+
+
+def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:
+    """The :class:`RunSpec` of a composed sweep config; refuses bad values naming the key."""
+    node = cfg if isinstance(cfg, DictConfig) else OmegaConf.create(dict(cfg))
+    algo = OmegaConf.to_container(node.algo, resolve=True)
+    if not isinstance(algo, dict) or "name" not in algo:
+        raise UsageError("`algo` must be a config node with a `name`")
+    name = algo["name"]
+    if name not in LEARNED_ALGOS + HEURISTIC_ALGOS:
+        raise UsageError(f"`algo` must be one of {', '.join(LEARNED_ALGOS + HEURISTIC_ALGOS)}; "
+                         f"got `{name}`")
+    try:
+        env = EnvConfig.from_dict(OmegaConf.to_container(node.env, resolve=True))
+    except ConfigError as err:
+        raise ConfigError(f"env.{err.key}", str(err).split(": ", 1)[1]) from None
+    profile = OmegaConf.to_container(node.profile, resolve=True)
+    from uavmec.training.loop import Profile
+
+    Profile.from_dict(profile)  # validates every key
+    seed = node.seed
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise UsageError(f"`seed` must be an integer, got {seed!r}")
+    offset = node.get("eval_seed_offset", 1_000_003)
+    return RunSpec(str(name), algo, env, profile, int(seed), int(offset))
+
+
+# ----------------------------------------------------------------------------- store
+@dataclass
+class ResultStore:
+    """The files of the result cache under ``root`` (see the module docstring)."""
+
+    root: Path
+
+    def __post_init__(self) -> None:
+        self.root = resolve_path(self.root)
+
+    @property
+    def records_dir(self) -> Path:
+        return self.root / "records"
+
+    def record_path(self, key: str) -> Path:
+        return self.records_dir / f"{key}.json"
+
+    def run_dir(self, key: str) -> Path:
+        return self.root / "runs" / key
+
+    def index_dir(self, profile: str, experiment: str) -> Path:
+        return self.root / "index" / profile / experiment
+
+    def load(self, key: str) -> RunRecord | None:
+        """The finished record of ``key``, or None if absent, truncated or invalid."""
+        path = self.record_path(key)
+        try:
+            return RunRecord.from_dict(json.loads(path.read_text()))
+        except (OSError, ValueError, TypeError):
+            return None
+
+    def is_done(self, key: str) -> bool:
+        return self.load(key) is not None
+
+    def done_keys(self) -> set[str]:
+        """Keys with a record file (cheap: names only, for progress counting)."""
+        if not self.records_dir.is_dir():
+            return set()
+        return {p.stem for p in self.records_dir.glob("*.json")}
+
+    def save(self, key: str, record: RunRecord) -> Path:
+        return atomic_write_json(self.record_path(key), record.to_dict())
+
+    def add_to_index(self, profile: str, experiment: str, key: str,
+                     info: Mapping[str, Any] | None = None) -> Path:
+        return atomic_write_json(self.index_dir(profile, experiment) / f"{key}.json",
+                                 {"key": key, **dict(info or {})})
+
+    def index_keys(self, profile: str, experiment: str) -> list[str]:
+        d = self.index_dir(profile, experiment)
+        return sorted(p.stem for p in d.glob("*.json")) if d.is_dir() else []
+
+    def records(self, keys: Sequence[str]) -> tuple[list[RunRecord], list[str]]:
+        """The finished records of ``keys`` and the keys that have none."""
+        found, missing = [], []
+        for k in dict.fromkeys(keys):
+            rec = self.load(k)
+            (found.append(rec) if rec is not None else missing.append(k))
+        return found, missing
+
+
+# ----------------------------------------------------------------------------- expansion
+@dataclass(frozen=True)
+class Job:
+    """One job of a multirun: its override list, its spec and its key."""
+
+    overrides: tuple[str, ...]
+    spec: RunSpec = field(compare=False)
+
+    @property
+    def key(self) -> str:
+        return self.spec.key
+
+
+@contextlib.contextmanager
+def compose_context(config_dir: str | Path = CONF_DIR) -> Iterator[None]:
+    """Initialise Hydra's compose API on ``config_dir`` unless it is already initialised."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        yield
+        return
+    with initialize_config_dir(config_dir=str(Path(config_dir).resolve()), version_base="1.3"):
+        yield
+
+
+def list_experiments(config_dir: str | Path = CONF_DIR) -> list[str]:
+    """Names of ``conf/experiment/*.yaml``."""
+    return sorted(p.stem for p in (Path(config_dir) / "experiment").glob("*.yaml"))
+
+
+def expand(overrides: Sequence[str] = (), *, config_name: str = "sweep",
+           config_dir: str | Path = CONF_DIR, exact: bool = False) -> list[Job]:
+    """The jobs ``python -m uavmec.sweep -m <overrides>`` would launch, in launch order.
+
+    Mirrors Hydra's basic sweeper: ``hydra.sweeper.params`` (from the config the
+    non-sweep overrides compose) come first, the command-line overrides after and
+    replace a param of the same key; the jobs are the cartesian product. Each job's
+    config is composed once per distinct set of config-group choices, its value
+    overrides then applied the way Hydra applies them (``exact=True`` composes
+    every job from scratch instead: same result, slower).
+    """
+    from hydra import compose
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
+    parsed = parser.parse_overrides(list(overrides))
+    fixed = [o.input_line for o in parsed if not o.is_sweep_override()]
+    with compose_context(config_dir):
+        base = compose(config_name, overrides=fixed, return_hydra_config=True)
+        node = base.hydra.sweeper.get("params")
+        params = OmegaConf.to_container(node, resolve=False) if node is not None else {}
+        groups = set(base.hydra.runtime.choices.keys())
+        lines = [f"{k}={v}" for k, v in params.items()] + list(overrides)
+        batches = BasicSweeper.split_arguments(parser.parse_overrides(lines), None)
+        cache: dict[tuple[str, ...], DictConfig] = {}
+        jobs = []
+        for job_overrides in batches[0]:
+            if exact:
+                cfg = compose(config_name, overrides=list(job_overrides))
+            else:
+                ovs = parser.parse_overrides(list(job_overrides))
+                is_group = [o.package is not None or o.key_or_group in groups for o in ovs]
+                gkey = tuple(o.input_line for o, g in zip(ovs, is_group) if g)
+                if gkey not in cache:
+                    cache[gkey] = compose(config_name, overrides=list(gkey))
+                cfg = copy.deepcopy(cache[gkey])
+                ConfigLoaderImpl._apply_overrides_to_config(
+                    [o for o, g in zip(ovs, is_group) if not g and not o.is_hydra_override()], cfg)
+            jobs.append(Job(tuple(job_overrides), spec_from_cfg(cfg)))
+    return jobs
+
+
+def expand_experiment(name: str, overrides: Sequence[str] = (), *,
+                      config_dir: str | Path = CONF_DIR) -> list[Job]:
+    """The jobs of ``python -m uavmec.sweep -m +experiment=<name> <overrides>``."""
+    return expand([f"+experiment={name}", *overrides], config_dir=config_dir)
+
+
+# ----------------------------------------------------------------------------- one job
+def _machine() -> str:
+    return f"{platform.machine()} {platform.processor() or platform.system()}, {os.cpu_count()} CPUs"
+
+
+def _train_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str) -> RunRecord:
+    from uavmec.training.loop import Profile, overhead_for, train
+
+    profile = Profile.from_dict(spec.profile)
+    logger_cfg = OmegaConf.to_container(cfg.logger, resolve=True) if "logger" in cfg else None
+    out = train(spec.env, algo=spec.algo_config, profile=profile, seed=spec.seed,
+                run_dir=run_dir, device=str(cfg.get("device", "cpu")), resume=True,
+                logger_cfg=logger_cfg, eval_seed_offset=spec.eval_seed_offset, progress=False)
+    final, hist = out["final"], out["history"]
+    rewards = hist["train_rewards"]
+    return make_record(
+        algo=spec.algo, seed=spec.seed, cfg=spec.env, aoi_uav=final["aoi_uav"],
+        aoi_bs=final["aoi_bs"], per_device_aoi_bs=final["per_device_aoi_bs"],
+        per_device_aoi_uav=final["per_device_aoi_uav"],
+        train_rewards={"uav": [r["uav"] for r in rewards], "bs": [r["bs"] for r in rewards]},
+        eval_rewards={"uav": final["reward_uav"], "bs": final["reward_bs"]},
+        trajectory=final.get("trajectory"), eval_episodes=profile.eval_episodes,
+        wall_s=float(out["wall_s"]), tag=experiment,
+        extra={"key": spec.key, "profile": profile.name, "profile_config": spec.profile,
+               "algo_config": spec.algo_config, "eval_seed": out["eval_seed"],
+               "frames": out["frames"], "train_episodes_per_point": profile.num_envs,
+               "train_reward_episodes": [r["episodes"] for r in rewards],
+               "eval_history": hist["eval"],
+               "delivered_per_episode": final["delivered_per_episode"],
+               "collisions_per_episode": final.get("collisions_per_episode"),
+               "overhead": overhead_for(spec.env, out["learner"], profile),
+               **out["learner"].counters(), "machine": _machine()})
+
+
+def _heuristic_record(spec: RunSpec, cfg: DictConfig, experiment: str) -> RunRecord:
+    from uavmec.evaluation import evaluate_policy
+    from uavmec.policies import make_heuristic
+
+    t0 = time.perf_counter()
+    eval_seed = spec.seed + spec.eval_seed_offset
+    policy = make_heuristic(spec.algo, spec.env, seed=eval_seed)
+    res = evaluate_policy(policy, spec.env, episodes=spec.eval_episodes, seed=eval_seed,
+                          device=str(cfg.get("device", "cpu")), keep_trajectory=True)
+    return make_record(
+        algo=spec.algo, seed=spec.seed, cfg=spec.env, aoi_uav=res["aoi_uav"],
+        aoi_bs=res["aoi_bs"], per_device_aoi_bs=res["per_device_aoi_bs"],
+        per_device_aoi_uav=res["per_device_aoi_uav"],
+        eval_rewards={"uav": res["reward_uav"], "bs": res["reward_bs"]},
+        trajectory=res.get("trajectory"), eval_episodes=spec.eval_episodes,
+        wall_s=time.perf_counter() - t0, tag=experiment,
+        extra={"key": spec.key, "eval_seed": eval_seed,
+               "delivered_per_episode": res["delivered_per_episode"],
+               "collisions_per_episode": res.get("collisions_per_episode"),
+               "machine": _machine()})
+
+
+def run_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None) -> dict[str, Any]:
+    """Run (or skip, if cached) the job of a composed sweep config; returns a summary.
+
+    The record is written atomically to ``records/<key>.json`` and the key is added
+    to the index of ``(profile.name, experiment_name)``. A learned run trains in
+    ``runs/<key>/`` with ``resume=True``, so a killed job continues from its last
+    checkpoint; the checkpoint is deleted once the record exists unless
+    ``keep_checkpoints`` is true.
+    """
+    spec = spec_from_cfg(cfg)
+    store = ResultStore(Path(str(cfg.get("results_dir", "results"))))
+    experiment = str(cfg.get("experiment_name", "adhoc"))
+    key = spec.key
+    info = {"label": spec.label(), "overrides": list(overrides or ())}
+    summary = {"key": key, "algo": spec.algo, "seed": spec.seed, "label": spec.label(),
+               "experiment": experiment}
+    rec = store.load(key)
+    if rec is not None:
+        store.add_to_index(spec.profile_name, experiment, key, info)
+        return {**summary, "status": "cached", "aoi_bs": rec.aoi_bs, "aoi_uav": rec.aoi_uav}
+
+    import torch
+
+    threads = int(cfg.get("threads", 0) or 0)
+    if threads > 0:
+        torch.set_num_threads(threads)
+    t0 = time.perf_counter()
+    run_dir = store.run_dir(key)
+    if spec.learned:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(run_dir / "spec.json", {"key": key, **spec.payload()})
+        rec = _train_record(spec, cfg, run_dir, experiment)
+    else:
+        rec = _heuristic_record(spec, cfg, experiment)
+    rec.extra["job_wall_s"] = time.perf_counter() - t0
+    store.save(key, rec)
+    store.add_to_index(spec.profile_name, experiment, key, info)
+    if spec.learned and not bool(cfg.get("keep_checkpoints", False)):
+        shutil.rmtree(run_dir / "checkpoints", ignore_errors=True)
+    return {**summary, "status": "ran", "aoi_bs": rec.aoi_bs, "aoi_uav": rec.aoi_uav,
+            "wall_s": rec.extra["job_wall_s"]}
