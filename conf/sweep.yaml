@@ -7,7 +7,7 @@ defaults:
   - algo: frl              # frl | maddpg (trained) | random | greedy | static (evaluated only)
   - profile: quick
   - logger: none
-  - override hydra/launcher: local   # joblib, n_jobs 2 (conf/hydra/launcher/local.yaml); slurm: see there
+  - override hydra/launcher: local   # joblib, n_jobs 2 (conf/hydra/launcher/local.yaml); hydra/launcher=slurm for SLURM
   - _self_
 
 seed: 0

@@ -12,6 +12,7 @@ run_dir: outputs/train/${algo.name}-${profile.name}-seed${seed}
 eval_seed_offset: 1000003     # evaluation envs use seed + this: never a training seed
 baselines: true               # also evaluate random and greedy on the same seeds at the end
 progress: true                # tqdm bar
+threads: 1                    # torch CPU threads; small nets gain little from more, and lose a lot when cores are shared
 
 hydra:
   run:

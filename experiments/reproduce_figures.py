@@ -12,7 +12,8 @@ Usage::
    ``python -m uavmec.sweep -m +experiment=<name> profile=<profile>`` (Hydra's joblib
    launcher, ``n_jobs`` in parallel), logging to ``results/logs/``; runs shared by several
    experiments run once (the second finds the record), an experiment whose runs are all
-   cached is only indexed;
+   cached is only indexed (as is every finished run of the plan, also with
+   ``aggregate_only=true``);
 3. shows one progress bar over the unique runs of all experiments, advancing as records
    appear under ``results/records/``;
 4. aggregates: ``figures/<experiment>.png|pdf`` and ``docs/results.md``.
@@ -130,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     jobs = {j.key: j for js in plan.values() for j in js}
     keys = set(jobs)
-    # the index label: the profile name, or name-<hash> when profile.* values are overridden
+    # the index label: <profile name>-<hash of the resolved profile node>
     label = next(iter(jobs.values())).spec.profile_name if jobs else profile
     cached = keys & store.done_keys()
     trained = sum(j.spec.learned for j in jobs.values())
@@ -144,20 +145,22 @@ def main(argv: list[str] | None = None) -> int:
         with tqdm(total=len(keys), initial=len(cached), unit="run", desc="reproduce",
                   dynamic_ncols=True) as bar:
             for name in names:
-                exp_keys = {j.key for j in plan[name]}
-                if exp_keys <= store.done_keys():  # nothing to run: index the cached records
-                    for j in plan[name]:
-                        store.add_to_index(j.spec.profile_name, name, j.key,
-                                           {"label": j.spec.label(), "overrides": list(j.overrides)})
-                    continue
+                if {j.key for j in plan[name]} <= store.done_keys():
+                    continue  # every run cached: indexed below without starting a sweep
                 bar.set_postfix_str(name)
                 log = store.root / "logs" / f"{stamp}-{profile}-{name}.log"
                 rc = run_sweep(name, opts, passthrough, keys, store, bar, log)
                 if rc != 0:
                     failures.append((name, log))
                     bar.write(f"{name}: sweep failed (exit {rc}); log {_show(log)}\n{_tail(log)}")
-    computed = len((keys & store.done_keys()) - cached)
-    out = aggregate(profile=label, results_dir=opts["results_dir"],
+    done = store.done_keys()
+    computed = len((keys & done) - cached)
+    for name, js in plan.items():  # (re)index every finished run of the plan
+        for j in js:
+            if j.key in done:
+                store.add_to_index(j.spec.profile_name, name, j.key,
+                                   {"label": j.spec.label(), "overrides": list(j.overrides)})
+    out = aggregate(label=label, results_dir=opts["results_dir"],
                     figures_dir=opts["figures_dir"], docs=opts["docs"] or None,
                     experiments=names,
                     meta={"wall_s": time.perf_counter() - t0, "computed": computed,

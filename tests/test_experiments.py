@@ -129,10 +129,11 @@ def test_key_ignores_names_and_dirs_but_not_settings():
     assert g == R.expand(["algo=greedy", "profile=paper"])[0].key
     assert R.expand(["algo=frl", "profile=quick"])[0].key != R.expand(
         ["algo=frl", "profile=paper"])[0].key
-    # index labels: the stock profile by name, a modified one by name and hash
-    assert R.expand(["profile=paper"])[0].spec.profile_name == "paper"
+    # index labels: name and hash of the profile node, so budgets never mix
+    quick = R.expand(["profile=quick"])[0].spec.profile_name
     label = R.expand(["profile=quick", "profile.iterations=60"])[0].spec.profile_name
-    assert label.startswith("quick-") and len(label) == len("quick-") + 8
+    assert quick.startswith("quick-") and label.startswith("quick-") and label != quick
+    assert len(label) == len("quick-") + 8
 
 
 def test_command_line_replaces_an_experiment_axis():
@@ -143,6 +144,7 @@ def test_command_line_replaces_an_experiment_axis():
 
 
 def test_slurm_launcher_composes():
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")  # the `cluster` extra
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose("sweep", overrides=["+experiment=fig3_aoi_vs_k", "hydra/launcher=slurm",
                                           "hydra.launcher.partition=cpu"],
@@ -172,7 +174,7 @@ def test_second_run_is_a_skip(tmp_path):
     assert rec.lower_bound_bs is not None and rec.eval_rewards is not None
     store = R.ResultStore(tmp_path)
     label = R.spec_from_cfg(cfg).profile_name
-    assert label.startswith("smoke-")  # profile.eval_episodes is overridden
+    assert label.startswith("smoke-")
     assert store.index_keys(label, "t") == [first["key"]]
 
 
@@ -286,8 +288,9 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
     rc = mod.main(["profile=quick", "aggregate_only=false", f"results_dir={store.root}",
                    f"figures_dir={figs}", f"docs={docs}"])  # everything cached: index only
     assert rc == 0
+    label = plan["fig1_rewards"][0].spec.profile_name
     for name in EXPECTED:
-        assert len(store.index_keys("quick", name)) == len(plan[name])
+        assert len(store.index_keys(label, name)) == len(plan[name])
         png, pdf = figs / f"{name}.png", figs / f"{name}.pdf"
         assert png.read_bytes()[:4] == b"\x89PNG" and pdf.read_bytes()[:4] == b"%PDF"
     text = docs.read_text()
@@ -300,8 +303,8 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
 
 def test_aggregate_reports_missing_and_survives_empty(tmp_path):
     store = R.ResultStore(tmp_path)
-    store.add_to_index("quick", "fig1_rewards", "0123456789abcdef")  # indexed, never finished
-    out = XF.aggregate(profile="quick", results_dir=tmp_path, figures_dir=tmp_path / "f",
+    store.add_to_index("quick-00000000", "fig1_rewards", "0123456789abcdef")  # never finished
+    out = XF.aggregate(label="quick-00000000", results_dir=tmp_path, figures_dir=tmp_path / "f",
                        docs=tmp_path / "r.md", experiments=["fig1_rewards", "fig2_trajectories"])
     assert out["missing"]["fig1_rewards"] == ["0123456789abcdef"]
     assert (tmp_path / "f" / "fig2_trajectories.pdf").exists()

@@ -223,14 +223,11 @@ def test_observations_stay_inside_the_boxes(overrides: dict) -> None:
                 assert np.all(x >= lo) and np.all(x <= hi), (name, key)
 
 
-def test_bounds_without_altitude_gap_are_infinite_for_hop2_terms() -> None:
-    cfg = EnvConfig.from_dict({"num_devices": 3, "num_uavs": 2, "uav_altitude_m": 25.0,
-                               "bs_height_m": 25.0})
-    lo, hi = observation_bounds(cfg)["bs"]
-    k, m, l_ = 3, 2, 3
-    assert np.all(np.isinf(hi[0, k:k + 2 * m * l_]))
-    assert np.all(np.isfinite(np.delete(hi[0], np.s_[k:k + 2 * m * l_])))
-    assert np.all(lo <= 0.0)
+def test_uav_at_bs_height_is_refused() -> None:
+    # |h − H| < 1 m would make the hop-2 gain (and its observation bound) infinite
+    with pytest.raises(ConfigError, match="uav_altitude_m"):
+        EnvConfig.from_dict({"num_devices": 3, "num_uavs": 2, "uav_altitude_m": 25.0,
+                             "bs_height_m": 25.0})
 
 
 def test_render_rgb_array() -> None:

@@ -138,7 +138,7 @@ def test_results_table_by_hand(small):
     assert "| maddpg | 2 | 5.00 ± 12.71 | 11.00 ± 12.71 | 6.83 | 1.61 |" in md
     assert "| greedy | 1 | 7.00 ± n/a | 14.00 ± n/a | 6.83 | 2.05 |" in md
     assert md.index("| frl |") < md.index("| maddpg |") < md.index("| greedy |")
-    assert "| quick | 64 | 10,134 | 67,520 | 972,864 |" in md
+    assert "| quick | 64 | 10,134 | 30,720 | 972,864 |" in md
 
 
 def test_results_markdown_states_ratios_next_to_the_paper(small, tmp_path):

@@ -38,7 +38,9 @@ def main(cfg: DictConfig) -> dict:
         summary = run_job(cfg, overrides=_overrides())
     except (ConfigError, UsageError) as err:
         if HydraConfig.get().mode == RunMode.MULTIRUN:
-            raise  # Hydra reports the failed job at the end of the sweep
+            # Hydra reports the failed job at the end of the sweep; a plain UsageError
+            # travels back from a joblib worker (ConfigError's signature does not unpickle)
+            raise UsageError(str(err)) from None
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
     print_last_line(summary)

@@ -9,6 +9,7 @@ prints as its last line one JSON object with ``algo``, ``aoi_uav``, ``aoi_bs``,
 from __future__ import annotations
 
 import hydra
+import torch
 from omegaconf import DictConfig, OmegaConf
 
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
@@ -22,6 +23,9 @@ from uavmec.training.loop import Profile, overhead_for, train, write_metrics
 @refuse_bad_input
 def main(cfg: DictConfig) -> dict:
     env_cfg = env_config_from(cfg)
+    if not isinstance(cfg.threads, int) or cfg.threads < 1:
+        raise UsageError(f"`threads` must be an integer ≥ 1, got {cfg.threads!r}")
+    torch.set_num_threads(int(cfg.threads))
     profile = Profile.from_dict(OmegaConf.to_container(cfg.profile, resolve=True))
     algo = OmegaConf.to_container(cfg.algo, resolve=True)
     if not isinstance(cfg.seed, int) or isinstance(cfg.seed, bool):

@@ -11,3 +11,4 @@ noise_clip: 0.5
 use_local_critics: true   # ablation: false = global term only
 twin_global: true         # ablation: false = a single global critic
 max_grad_norm: null
+action_reg: 0.0          # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off

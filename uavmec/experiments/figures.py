@@ -2,7 +2,8 @@
 
 Each experiment (``conf/experiment/<name>.yaml``) has one figure,
 ``figures/<name>.png`` and ``.pdf``, drawn by :mod:`uavmec.plotting.figures` from the
-records its index lists (``results/index/<profile>/<name>/``): every run that a
+records its index lists (``results/index/<profile label>/<name>/``, the label
+``<profile name>-<hash>``, see :func:`~uavmec.experiments.runs.profile_label`): every run that a
 sweep of that experiment at that profile asked for, whether it ran then or was
 found in the cache. Curves are means over seeds with 95 % Student-t bands
 (:mod:`uavmec.analysis.stats`); random, greedy and the analytic lower bound are
@@ -34,7 +35,7 @@ from uavmec.experiments.runs import CONF_DIR, ROOT, ResultStore, resolve_path
 from uavmec.io import atomic_write_text
 
 __all__ = ["FigureSpec", "FIGURES", "EXPERIMENTS", "figure_records", "write_figure",
-           "results_page", "aggregate", "actor_presets", "machine_description", "main"]
+           "results_page", "label_for", "aggregate", "actor_presets", "machine_description", "main"]
 
 Paths = tuple[Path, Path]
 REFS = ("random", "greedy")
@@ -81,10 +82,11 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
 EXPERIMENTS = tuple(FIGURES)
 
 
-def figure_records(store: ResultStore, profile: str, experiment: str
+def figure_records(store: ResultStore, label: str, experiment: str
                    ) -> tuple[list[RunRecord], list[str]]:
-    """The records indexed for ``experiment`` at ``profile``, and indexed keys without one."""
-    return store.records(store.index_keys(profile, experiment))
+    """The records indexed for ``experiment`` under the profile ``label``, and indexed keys
+    without one."""
+    return store.records(store.index_keys(label, experiment))
 
 
 def write_figure(experiment: str, records: Sequence[RunRecord], figures_dir: str | Path
@@ -131,11 +133,16 @@ def _minutes(s: float) -> str:
     return f"{s / 60:.1f} min" if s < 5400 else f"{s / 3600:.2f} h"
 
 
+def _show(path: str | os.PathLike) -> str:
+    p = Path(path).resolve()
+    return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
+
+
 def _rel(path: Path, start: Path) -> str:
     return os.path.relpath(path, start).replace(os.sep, "/")
 
 
-def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, profile: str,
+def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str,
                  figure_paths: Mapping[str, Paths], docs_path: Path,
                  meta: Mapping[str, Any] | None = None,
                  notes: Mapping[str, Sequence[str]] | None = None) -> str:
@@ -150,6 +157,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, profile: s
     records = list(unique.values())
     figs = {FIGURES[e].caption: _rel(figure_paths[e][0], docs_path.parent)
             for e in by_experiment if e in figure_paths}
+    profile = label.rsplit("-", 1)[0]
     page = results_markdown(records, title=f"Results (profile `{profile}`)",
                             overhead_cfg=EnvConfig(), actor_presets=actor_presets(),
                             figures=figs)
@@ -159,6 +167,8 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, profile: s
                                       f"(`python experiments/reproduce_figures.py profile={profile}")
     lines = ["## How this was produced", "",
              f"* command: `{command}`",
+             f"* profile: `{profile}` (index label `{label}`: name and hash of the resolved "
+             "profile node)",
              f"* written: {meta.get('date') or _dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC",
              f"* machine: {meta.get('machine') or machine_description()}"]
     if "wall_s" in meta:
@@ -190,11 +200,20 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, profile: s
     return page.rstrip() + "\n" + "\n".join(extra).rstrip() + "\n"
 
 
-def aggregate(*, profile: str, results_dir: str | Path = "results",
+def label_for(profile: str, overrides: Sequence[str] = ()) -> str:
+    """The index label of ``profile=<profile> <overrides>`` (composes one sweep job)."""
+    from uavmec.experiments.runs import expand
+
+    return expand([f"profile={profile}", *overrides])[0].spec.profile_name
+
+
+def aggregate(*, label: str, results_dir: str | Path = "results",
               figures_dir: str | Path = "figures", docs: str | Path | None = "docs/results.md",
               experiments: Sequence[str] | None = None,
               meta: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Write every figure (PNG + PDF) and, if ``docs``, the results page.
+
+    ``label`` is the profile's index label (:func:`label_for`, e.g. ``quick-3f09a1c2``).
 
     Returns ``{"figures": {experiment: (png, pdf)}, "records": {experiment: n},
     "missing": {experiment: [keys]}, "notes": {experiment: [warnings]}, "docs": path}``.
@@ -203,42 +222,48 @@ def aggregate(*, profile: str, results_dir: str | Path = "results",
     names = list(experiments or EXPERIMENTS)
     by_exp, missing, paths, notes = {}, {}, {}, {}
     for e in names:
-        recs, miss = figure_records(store, profile, e)
+        recs, miss = figure_records(store, label, e)
         by_exp[e], missing[e] = recs, miss
         paths[e], notes[e] = write_figure(e, recs, figures_dir)
     out: dict[str, Any] = {"figures": paths, "records": {e: len(r) for e, r in by_exp.items()},
                            "missing": missing, "notes": notes, "docs": None}
     if docs:
         docs_path = resolve_path(docs)
-        page = results_page(by_exp, profile=profile, figure_paths=paths, docs_path=docs_path,
+        page = results_page(by_exp, label=label, figure_paths=paths, docs_path=docs_path,
                             meta={**dict(meta or {}), "missing": missing}, notes=notes)
         out["docs"] = atomic_write_text(docs_path, page)
     return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m uavmec.experiments.figures profile=quick [figures_dir=…] [docs=…]``."""
+    """``python -m uavmec.experiments.figures profile=quick [profile.<key>=…] [figures_dir=…]
+    [docs=…] [results_dir=…] [experiments=a,b]``."""
     args = {"profile": "quick", "results_dir": "results", "figures_dir": "figures",
             "docs": "docs/results.md", "experiments": "all"}
+    profile_overrides = []
     for a in (sys.argv[1:] if argv is None else argv):
         k, eq, v = a.partition("=")
-        if not eq or k not in args:
-            print(f"error: expected key=value with key in {', '.join(args)}; got `{a}`",
-                  file=sys.stderr)
+        if eq and k.startswith("profile."):
+            profile_overrides.append(a)
+        elif not eq or k not in args:
+            print(f"error: expected key=value with key in {', '.join(args)} or profile.<key>; "
+                  f"got `{a}`", file=sys.stderr)
             return 2
-        args[k] = v
+        else:
+            args[k] = v
     exps = None if args["experiments"] == "all" else args["experiments"].split(",")
     bad = [e for e in exps or () if e not in FIGURES]
     if bad:
         print(f"error: unknown experiment `{bad[0]}`; choices: {', '.join(EXPERIMENTS)}",
               file=sys.stderr)
         return 2
-    out = aggregate(profile=args["profile"], results_dir=args["results_dir"],
+    out = aggregate(label=label_for(args["profile"], profile_overrides),
+                    results_dir=args["results_dir"],
                     figures_dir=args["figures_dir"], docs=args["docs"] or None, experiments=exps)
     for e, (png, _) in out["figures"].items():
-        print(f"{e}: {out['records'][e]} records -> {_rel(png, ROOT)} (+ .pdf)")
+        print(f"{e}: {out['records'][e]} records -> {_show(png)} (+ .pdf)")
     if out["docs"]:
-        print(f"wrote {_rel(Path(out['docs']), ROOT)}")
+        print(f"wrote {_show(out['docs'])}")
     return 0
 
 

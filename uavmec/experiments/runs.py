@@ -21,8 +21,8 @@ Layout under ``results_dir`` (default ``results/`` at the repository root)::
 
     records/<key>.json                         finished run record (atomic write)
     runs/<key>/                                training run dir (checkpoint while unfinished)
-    index/<profile>/<experiment>/<key>.json    which runs an experiment asked for (<profile>:
-                                               the name, or name-<hash> if overridden)
+    index/<name>-<hash>/<experiment>/<key>.json   which runs an experiment asked for at
+                                                  that profile (see profile_label)
     sweeps/<experiment>/<time>/                Hydra multirun folders (logs, configs)
 
 A job whose record exists (and parses as a valid record) is skipped; an
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import functools
 import hashlib
 import json
 import math
@@ -120,7 +119,7 @@ class RunSpec:
 
     @property
     def profile_name(self) -> str:
-        """The profile's index label: its name, or ``<name>-<hash>`` if it was modified."""
+        """The profile's index label, :func:`profile_label`."""
         return profile_label(self.profile)
 
     def payload(self) -> dict[str, Any]:
@@ -151,21 +150,11 @@ def _digest(obj: Any, n: int = 16) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:n]
 
 
-@functools.lru_cache(maxsize=None)
-def _stock_profile(name: str, config_dir: str) -> str | None:
-    path = Path(config_dir) / "profile" / f"{name}.yaml"
-    if not path.is_file():
-        return None
-    return _digest(OmegaConf.to_container(OmegaConf.load(path), resolve=True))
-
-
-def profile_label(profile: Mapping[str, Any], *, config_dir: str | Path = CONF_DIR) -> str:
-    """``quick`` for the stock ``conf/profile/quick.yaml``; ``quick-<8 hex>`` once any of its
-    values is overridden, so that indexes never mix training budgets under one name."""
-    name = str(profile.get("name", "custom"))
-    if _stock_profile(name, str(config_dir)) == _digest(profile):
-        return name
-    return f"{name}-{_digest(profile, 8)}"
+def profile_label(profile: Mapping[str, Any]) -> str:
+    """``<name>-<8 hex of the resolved profile node>``, e.g. ``quick-3f09a1c2``: the index
+    label, so that a figure never mixes runs of different training budgets (an edited
+    ``conf/profile/quick.yaml`` or a ``profile.*`` override gives a new label)."""
+    return f"{profile.get('name', 'custom')}-{_digest(profile, 8)}"
 
 
 def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:

@@ -33,6 +33,16 @@ ALGOS: tuple[str, ...] = ("frl", "maddpg")
 """Algorithms :func:`make_learner` builds."""
 
 
+def pre_tanh_penalty(*actions: torch.Tensor) -> torch.Tensor:
+    """Mean squared pre-activation u = atanh(a) of tanh actions (Lowe et al.'s MADDPG code).
+
+    Keeps the actors out of tanh saturation, where the policy gradient vanishes
+    and UAVs would stay pinned against the area's walls.
+    """
+    terms = [torch.atanh(a.clamp(-1 + 1e-6, 1 - 1e-6)).pow(2).mean() for a in actions]
+    return torch.stack(terms).mean()
+
+
 class Learner:
     """Optimizers and update schedule around one loss module.
 
@@ -56,13 +66,16 @@ class Learner:
 
     def __init__(self, loss: TwoGroupLoss, *, critic_lr: float = 1e-3, actor_lr: float = 1e-4,
                  tau: float = 5e-4, policy_delay: int = 1, federation: Federation | None = None,
-                 max_grad_norm: float | None = None) -> None:
+                 max_grad_norm: float | None = None, action_reg: float = 0.0) -> None:
         if isinstance(policy_delay, bool) or not isinstance(policy_delay, int) or policy_delay < 1:
             raise ValueError(f"policy_delay must be an integer ≥ 1, got {policy_delay!r}")
         if not 0.0 < tau <= 1.0:
             raise ValueError(f"tau must be in (0, 1], got {tau}")
         if max_grad_norm is not None and max_grad_norm <= 0:
             raise ValueError(f"max_grad_norm must be > 0 or None, got {max_grad_norm}")
+        if action_reg < 0:
+            raise ValueError(f"action_reg must be ≥ 0, got {action_reg}")
+        self.action_reg = float(action_reg)
         self.loss = loss
         self.policy_delay = policy_delay
         self.federation = federation
@@ -112,7 +125,12 @@ class Learner:
         logs["federated"] = 0.0
         if self.critic_updates % self.policy_delay == 0:
             actor_out = self.loss.actor_loss(batch)
-            norm = self._step(self.actor_optim, actor_out["loss_actor"])
+            total = actor_out["loss_actor"]
+            if self.action_reg > 0:
+                reg = self.action_reg * pre_tanh_penalty(*self.loss.online_actions(batch))
+                actor_out.set("loss_action_reg", reg)
+                total = total + reg
+            norm = self._step(self.actor_optim, total)
             self.actor_updates += 1
             self.target_updater.step()
             logs.update({k: float(v.detach()) for k, v in actor_out.items()})
@@ -150,7 +168,7 @@ class Learner:
 
 
 _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
-           "max_grad_norm": None, "device": None, "seed": None}
+           "max_grad_norm": None, "device": None, "seed": None, "action_reg": 0.0}
 _DEFAULTS: dict[str, dict[str, Any]] = {
     "maddpg": {**_COMMON, "policy_delay": 1},
     "frl": {**_COMMON, "policy_delay": 2, "federation_every": 10, "federation_weight": 0.5,
@@ -201,4 +219,5 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
                                 every=int(hp["federation_every"]))
     return Learner(loss, critic_lr=hp["critic_lr"], actor_lr=hp["actor_lr"], tau=hp["tau"],
                    policy_delay=int(hp["policy_delay"]), federation=federation,
+                   action_reg=float(hp["action_reg"]),
                    max_grad_norm=hp["max_grad_norm"])
