@@ -30,7 +30,8 @@ def measure(batch: int, *, device: str, compile: bool, seconds: float, threads: 
     from uavmec.env.two_hop import TwoHopAoIEnv
 
     torch.set_num_threads(threads)
-    env = TwoHopAoIEnv(EnvConfig(), batch_size=(batch,), seed=0, device=device, compile=compile)
+    env = TwoHopAoIEnv(EnvConfig(), batch_size=(batch,), seed=0, device=device,
+                       compile_slot=compile)
     td = env.reset()
     cfg = env.cfg
     gen = torch.Generator(device=device).manual_seed(0)

@@ -40,8 +40,10 @@ class TwoHopAoIEnv(EnvBase):
         seed: RNG seed; ``None`` draws one from torch's global RNG.
         device: torch device.
         validate_actions: check action shapes and finiteness every step (a host sync on CUDA).
-        compile: ``torch.compile`` the slot simulation (faster for large batches; the
-            first steps pay the compilation).
+        compile_slot: ``torch.compile`` the slot simulation and observation (one
+            graph, no breaks; the first step pays the compilation). Not named
+            ``compile``: TorchRL's EnvBase takes that keyword to compile the whole
+            ``step_and_maybe_reset``, TensorDict plumbing included.
 
     Examples:
         >>> from uavmec import make_env
@@ -55,7 +57,7 @@ class TwoHopAoIEnv(EnvBase):
 
     def __init__(self, cfg: EnvConfig, *, batch_size: tuple[int, ...] | int | torch.Size = (),
                  seed: int | None = None, device: str | torch.device = "cpu",
-                 validate_actions: bool = True, compile: bool = False) -> None:
+                 validate_actions: bool = True, compile_slot: bool = False) -> None:
         if isinstance(batch_size, int):
             batch_size = (batch_size,)
         super().__init__(device=device, batch_size=torch.Size(batch_size))
@@ -71,8 +73,8 @@ class TwoHopAoIEnv(EnvBase):
         self._set_seed(seed)
         self._state: EnvState | None = None
         self._info: dict[str, Tensor] | None = None
-        self._compiled = bool(compile)
-        self._transition_fn = torch.compile(self._transition, dynamic=False) if compile \
+        self._compiled = bool(compile_slot)
+        self._transition_fn = torch.compile(self._transition, dynamic=False) if compile_slot \
             else self._transition
 
     # ------------------------------------------------------------------ specs
