@@ -62,14 +62,22 @@ def backlogs(cfg: EnvConfig, s: EnvState) -> tuple[Tensor, Tensor, Tensor]:
             per_uav_sum(s.remaining, s.owner, s.stage == STAGE_BS_COMPUTE, m))
 
 
-def uav_observation(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor) -> Tensor:
-    """``[*B, M, O_U]`` observation of every UAV (layout in the module docstring)."""
+def uav_observation(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor, *,
+                    hop1_bits: Tensor | None = None, covered: Tensor | None = None) -> Tensor:
+    """``[*B, M, O_U]`` observation of every UAV (layout in the module docstring).
+
+    ``hop1_bits`` (R_{m,k}, bits/slot) and ``covered`` (distance ≤ r_max) at the
+    positions of ``s`` may be passed in when the step already computed them.
+    """
     m, k = cfg.num_uavs, cfg.num_devices
     batch = s.uav_xy.shape[:-2]
-    _, rate = hop1_rates(s.uav_xy, s.dev_xy, altitude=cfg.uav_altitude_m, beta0=cfg.beta0,
-                         power=cfg.device_power_w, noise=cfg.noise_w,
-                         bandwidth=cfg.hop1_bandwidth_hz, slot=cfg.slot_s)
-    dist = horizontal_distance(s.uav_xy, s.dev_xy)
+    rate = hop1_bits
+    if rate is None:
+        _, rate = hop1_rates(s.uav_xy, s.dev_xy, altitude=cfg.uav_altitude_m, beta0=cfg.beta0,
+                             power=cfg.device_power_w, noise=cfg.noise_w,
+                             bandwidth=cfg.hop1_bandwidth_hz, slot=cfg.slot_s)
+    if covered is None:
+        covered = horizontal_distance(s.uav_xy, s.dev_xy) <= cfg.coverage_radius_m
     dtype = s.uav_xy.dtype
 
     def per_uav(x: Tensor) -> Tensor:  # [*B, K] shared → [*B, M, K]
@@ -87,7 +95,7 @@ def uav_observation(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor) -> Tensor:
         per_uav(stage0),
         locked.to(dtype),
         per_uav(upload_left),
-        (dist <= cfg.coverage_radius_m).to(dtype),
+        covered.to(dtype),
         s.uav_xy / cfg.area_m,
         s.uav_vel,
         per_uav(s.uav_xy.reshape(*batch, 2 * m) / cfg.area_m),
