@@ -16,7 +16,8 @@ from uavmec.analysis.lower_bound import lower_bound_bs_aoi
 from uavmec.cli import UsageError, env_config_from, print_last_line, refuse_bad_input
 from uavmec.evaluation import evaluate_policy
 from uavmec.policies import make_heuristic
-from uavmec.training.loop import Profile, overhead_for, train, write_metrics
+from uavmec.analysis.overhead import overhead_bits
+from uavmec.training.loop import Profile, train, write_metrics
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")
@@ -60,7 +61,7 @@ def main(cfg: DictConfig) -> dict:
         "delivered_per_episode": final["delivered_per_episode"],
         "trajectory": final["trajectory"],
         "baselines": baselines,
-        "overhead": overhead_for(env_cfg, learner, profile),
+        "overhead": overhead_bits(env_cfg, actor_hidden=tuple(profile.net["actor_hidden"])),
         "frames": out["frames"], **learner.counters(),
         "eval_seed": out["eval_seed"], "eval_episodes": profile.eval_episodes,
     }

@@ -330,7 +330,8 @@ def _machine() -> str:
 
 
 def _train_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str) -> RunRecord:
-    from uavmec.training.loop import Profile, overhead_for, train
+    from uavmec.analysis.overhead import overhead_bits
+    from uavmec.training.loop import Profile, train
 
     profile = Profile.from_dict(spec.profile)
     logger_cfg = OmegaConf.to_container(cfg.logger, resolve=True) if "logger" in cfg else None
@@ -354,7 +355,7 @@ def _train_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str
                "eval_history": hist["eval"],
                "delivered_per_episode": final["delivered_per_episode"],
                "collisions_per_episode": final.get("collisions_per_episode"),
-               "overhead": overhead_for(spec.env, out["learner"], profile),
+               "overhead": overhead_bits(spec.env, actor_hidden=tuple(profile.net["actor_hidden"])),
                **out["learner"].counters(), "machine": _machine()})
 
 

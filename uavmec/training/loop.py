@@ -30,7 +30,7 @@ from uavmec.env.config import EnvConfig
 from uavmec.env.two_hop import TwoHopAoIEnv
 from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_torch_save, atomic_write_json
-from uavmec.training.learner import Learner, make_learner
+from uavmec.training.learner import make_learner
 
 CHECKPOINT = Path("checkpoints") / "last.pt"
 
@@ -264,13 +264,6 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                             seed=eval_seed, device=device, keep_trajectory=True)
     return {"history": history, "final": final, "learner": learner, "wall_s": wall,
             "frames": frames, "eval_seed": eval_seed}
-
-
-def overhead_for(env_cfg: EnvConfig, learner: Learner, profile: Profile) -> dict[str, Any]:
-    """SPEC §12 overhead figures for the configured sizes."""
-    from uavmec.analysis.overhead import overhead_bits
-
-    return overhead_bits(env_cfg, actor_hidden=tuple(profile.net["actor_hidden"]))
 
 
 def write_metrics(run_dir: str | Path, metrics: Mapping[str, Any]) -> Path:
