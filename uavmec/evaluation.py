@@ -18,19 +18,29 @@ from uavmec.env.config import EnvConfig
 
 @torch.no_grad()
 def evaluate_policy(policy: TensorDictModuleBase, cfg: EnvConfig, *, episodes: int, seed: int,
-                    device: str = "cpu", keep_trajectory: bool = False) -> dict[str, Any]:
+                    device: str = "cpu", keep_trajectory: bool = False,
+                    return_rollout: bool = False, prior: str = "none") -> dict[str, Any]:
     """Run ``episodes`` episodes in one batched env seeded with ``seed``.
+
+    ``prior``: the heuristic a residual policy reads (``("uav","prior_action")``,
+    :mod:`uavmec.policies.prior`); ``"none"`` for every other policy.
 
     Returns:
         ``aoi_uav``, ``aoi_bs`` (slots), ``per_device_aoi_uav``/``_bs`` (slots),
         ``delivered_per_episode``, ``reward_uav``/``reward_bs`` (episode return per
         agent, averaged), ``episodes``, and, if asked, the UAV trajectory of episode 0.
+        With ``return_rollout=True`` also ``"rollout"``: the rollout TensorDict
+        ``[episodes, T]`` (e.g. for :func:`uavmec.training.diagnostics.rollout_diagnostics`).
+        It is not JSON-serialisable: callers must ``pop("rollout")`` before writing
+        the result to a metrics file.
     """
     from uavmec.env.two_hop import TwoHopAoIEnv
 
     if episodes < 1:
         raise ValueError(f"`eval.episodes` must be ≥ 1, got {episodes}")
-    env = TwoHopAoIEnv(cfg, batch_size=(episodes,), seed=seed, device=device)
+    from uavmec.policies.prior import with_prior
+
+    env = with_prior(TwoHopAoIEnv(cfg, batch_size=(episodes,), seed=seed, device=device), prior)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         td = env.rollout(cfg.episode_slots, policy, break_when_any_done=False)
     nxt = td["next"]
@@ -57,4 +67,6 @@ def evaluate_policy(policy: TensorDictModuleBase, cfg: EnvConfig, *, episodes: i
             "coverage_radius_m": cfg.coverage_radius_m,
             "area_m": cfg.area_m,
         }
+    if return_rollout:
+        out["rollout"] = td
     return out

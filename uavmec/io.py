@@ -42,3 +42,8 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 def atomic_torch_save(path: str | os.PathLike, obj: Any) -> Path:
     """``torch.save`` atomically (checkpoints)."""
     return _atomic(path, lambda fh: torch.save(obj, fh))
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write raw bytes atomically (e.g. a rendered figure)."""
+    return _atomic(path, lambda fh: fh.write(data))

@@ -17,7 +17,7 @@ from uavmec.cli import UsageError, env_config_from, print_last_line, refuse_bad_
 from uavmec.evaluation import evaluate_policy
 from uavmec.policies import make_heuristic
 from uavmec.analysis.overhead import overhead_bits
-from uavmec.training.loop import Profile, train, write_metrics
+from uavmec.training.loop import Profile, resolve_learning, train, write_metrics
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")
@@ -28,7 +28,7 @@ def main(cfg: DictConfig) -> dict:
         raise UsageError(f"`threads` must be an integer ≥ 1, got {cfg.threads!r}")
     torch.set_num_threads(int(cfg.threads))
     profile = Profile.from_dict(OmegaConf.to_container(cfg.profile, resolve=True))
-    algo = OmegaConf.to_container(cfg.algo, resolve=True)
+    algo = resolve_learning(OmegaConf.to_container(cfg.algo, resolve=True), profile)
     if not isinstance(cfg.seed, int) or isinstance(cfg.seed, bool):
         raise UsageError(f"`seed` must be an integer, got {cfg.seed!r}")
     out = train(env_cfg, algo=algo, profile=profile, seed=int(cfg.seed), run_dir=cfg.run_dir,
@@ -62,7 +62,9 @@ def main(cfg: DictConfig) -> dict:
         "trajectory": final["trajectory"],
         "baselines": baselines,
         "overhead": overhead_bits(env_cfg, actor_hidden=tuple(profile.net["actor_hidden"])),
-        "frames": out["frames"], **learner.counters(),
+        "frames": out["frames"], "prefill_frames": out["prefill_frames"], **learner.counters(),
+        "frames_per_s": out["frames"] / max(out["wall_s"], 1e-9),
+        "updates_per_s": learner.critic_updates / max(out["wall_s"], 1e-9),
         "eval_seed": out["eval_seed"], "eval_episodes": profile.eval_episodes,
     }
     write_metrics(cfg.run_dir, metrics)

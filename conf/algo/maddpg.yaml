@@ -1,8 +1,21 @@
 # MADDPG (SPEC §10, Lowe et al. 2017): a centralised critic per agent on its own reward.
 name: maddpg
-gamma: 0.99
+gamma: null               # discount per slot; null = profile.learning.gamma (0.99 if unset)
 critic_lr: 1.0e-3
 actor_lr: 1.0e-4
 policy_delay: 1
 max_grad_norm: null
-action_reg: 0.0          # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off
+action_reg: null         # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off
+# SPEC §10b learning options, the same keys for both algorithms. null = the profile's
+# choice (profile.learning.<key>), or the paper's setting (off) where the profile names none.
+n_step: null              # n-step returns (TorchRL MultiStepTransform); 1 = TD(0)
+reward_centering: null    # subtract a running mean reward from the TD targets
+critic_layernorm: null    # LayerNorm after every hidden layer of every critic
+target_update: null       # actor (soft-update targets after each actor step) | critic (after each critic step)
+critic_warmup: null       # critic updates before the first actor update
+score_head: null          # mlp (K score outputs) | shared (one per-device head, permutation-equivariant)
+prior: null               # none | greedy | static: residual policy on that heuristic
+prior_scale: null         # β: the residual's range, a = clip(a_prior + β·tanh(f(o)), ±1)
+learn: null               # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)
+prefill_greedy: null      # iterations of greedy (+ noise) episodes put in the replay before training
+prefill_random: null      # iterations of random episodes put in the replay before training

@@ -32,3 +32,4 @@ fading: true
 reward_scale_slots: 10.0
 collision_penalty: 0.1
 obs_aoi_scale_slots: 20.0
+uav_reward: voronoi        # UAV reward: voronoi (own Voronoi cell, SPEC §9) or team (all devices)

@@ -20,6 +20,10 @@ FINISH_TOL = 1e-6
 """A stage is finished when its remaining work is ≤ FINISH_TOL × its entry work (SPEC §3)."""
 
 
+UAV_REWARDS = ("voronoi", "team")
+"""Valid values of ``uav_reward`` (SPEC §9)."""
+
+
 class ConfigError(ValueError):
     """A configuration value is unknown or out of range; the message names the key."""
 
@@ -84,6 +88,10 @@ class EnvConfig:
     reward_scale_slots: float = 10.0
     collision_penalty: float = 0.1
     obs_aoi_scale_slots: float = 20.0
+    uav_reward: str = "voronoi"
+    """UAV reward: ``voronoi`` (mean A^U over the UAV's Voronoi cell, SPEC §9, the
+    reference traces') or ``team`` (mean A^U over all devices); both minus the
+    collision penalty when the UAV was blocked."""
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -139,6 +147,9 @@ class EnvConfig:
         for key in ("uav_compute", "fading"):
             if not isinstance(getattr(self, key), bool):
                 raise ConfigError(key, f"must be true or false, got {getattr(self, key)!r}")
+        if not isinstance(self.uav_reward, str) or self.uav_reward not in UAV_REWARDS:
+            raise ConfigError("uav_reward", f"must be one of {', '.join(UAV_REWARDS)}, "
+                                            f"got {self.uav_reward!r}")
         positive = ("area_m", "uav_altitude_m", "max_step_m", "coverage_radius_m", "slot_s",
                     "hop1_bandwidth_hz", "device_power_w", "noise_w", "beta0", "uav_cpu_hz",
                     "bs_cpu_hz", "hop2_bandwidth_hz", "uav_power_w", "reward_scale_slots",

@@ -104,6 +104,26 @@ def uav_observation(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor, *,
     return torch.cat(parts, dim=-1)
 
 
+UAV_DEVICE_FEATURES: tuple[str, ...] = ("aoi_uav", "rate", "rel_x", "rel_y", "stage0", "locked",
+                                         "upload_left", "covered")
+"""Per-device entries of the UAV observation, in the order :func:`uav_device_features` returns."""
+
+
+def uav_device_features(obs: Tensor, num_devices: int) -> Tensor:
+    """The per-device part of a UAV observation, ``[*, M, O_U] -> [*, M, K, 8]``.
+
+    Feature order: :data:`UAV_DEVICE_FEATURES`. Used by permutation-equivariant
+    actor heads (one small function applied to every device); it is the inverse of
+    the first ``8K`` entries of :func:`uav_observation`'s layout.
+    """
+    k = num_devices
+    aoi, rate = obs[..., 0:k], obs[..., k:2 * k]
+    rel = obs[..., 2 * k:4 * k].unflatten(-1, (k, 2))
+    rest = [obs[..., (4 + i) * k:(5 + i) * k] for i in range(4)]
+    return torch.cat([aoi.unsqueeze(-1), rate.unsqueeze(-1), rel,
+                      *(r.unsqueeze(-1) for r in rest)], dim=-1)
+
+
 def bs_observation(cfg: EnvConfig, s: EnvState, aoi_bs: Tensor,
                    backlog: tuple[Tensor, Tensor, Tensor] | None = None) -> Tensor:
     """``[*B, 1, O_B]`` observation of the BS (layout in the module docstring).

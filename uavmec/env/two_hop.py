@@ -462,16 +462,24 @@ class TwoHopAoIEnv(EnvBase):
 
     def rewards(self, s: EnvState, aoi_uav: Tensor, aoi_bs: Tensor, blocked: Tensor
                 ) -> tuple[Tensor, Tensor]:
-        """UAV local and BS global rewards (SPEC §9): ``[*B, M, 1]``, ``[*B, 1, 1]``."""
+        """UAV and BS global rewards (SPEC §9): ``[*B, M, 1]``, ``[*B, 1, 1]``.
+
+        ``cfg.uav_reward``: ``voronoi`` averages A^U over the UAV's Voronoi cell
+        (all devices if the cell is empty), ``team`` over all devices.
+        """
         c = self.cfg
         scale = 1.0 / c.reward_scale_slots
-        near = nearest_uav(s.uav_xy, s.dev_xy)  # [*B, K]
-        member = (near.unsqueeze(-2) == torch.arange(c.num_uavs, device=self.device).unsqueeze(-1))
-        member = member.to(self.dtype)  # [*B, M, K]
-        count = member.sum(-1)
-        own_mean = (member * aoi_uav.unsqueeze(-2)).sum(-1) / count.clamp_min(1.0)
-        all_mean = aoi_uav.mean(-1, keepdim=True).expand_as(own_mean)
-        mean = torch.where(count > 0, own_mean, all_mean)
+        all_mean = aoi_uav.mean(-1, keepdim=True).expand(*aoi_uav.shape[:-1], c.num_uavs)
+        if c.uav_reward == "team":
+            mean = all_mean
+        else:
+            near = nearest_uav(s.uav_xy, s.dev_xy)  # [*B, K]
+            member = (near.unsqueeze(-2)
+                      == torch.arange(c.num_uavs, device=self.device).unsqueeze(-1))
+            member = member.to(self.dtype)  # [*B, M, K]
+            count = member.sum(-1)
+            own_mean = (member * aoi_uav.unsqueeze(-2)).sum(-1) / count.clamp_min(1.0)
+            mean = torch.where(count > 0, own_mean, all_mean)
         r_uav = -scale * mean - c.collision_penalty * blocked.to(self.dtype)
         r_bs = -scale * aoi_bs.mean(-1, keepdim=True)
         return r_uav.unsqueeze(-1), r_bs.reshape(*r_bs.shape[:-1], 1, 1)

@@ -91,20 +91,164 @@ NETWORK_PRESETS: dict[str, NetworkConfig] = {
 """Named network presets: ``paper`` (SPEC §10) and ``quick``."""
 
 
-def _tanh_mlp(*, n_in: int, n_out: int, n_agents: int, hidden: tuple[int, ...],
-              activation: type[nn.Module], device: torch.device | str | None) -> nn.Module:
-    """``n_agents`` independent MLPs ``[*, n_agents, n_in] -> [*, n_agents, n_out]`` in [-1, 1]."""
-    mlp = MultiAgentMLP(
+UAV_PARTS: tuple[str, ...] = ("move", "score", "power", "weight", "cpu")
+"""Named parts of the UAV action (SPEC §9 layout order)."""
+BS_PARTS: tuple[str, ...] = ("bs_score", "bs_cpu")
+"""Named parts of the BS action."""
+LEARNABLE_PARTS: tuple[str, ...] = UAV_PARTS + BS_PARTS
+"""Values ``algo.learn`` may list (``all`` = every part)."""
+
+
+def action_part_masks(env_cfg: EnvConfig, learn: tuple[str, ...] | list[str] | str = "all"
+                      ) -> tuple[torch.Tensor, torch.Tensor]:
+    """0/1 masks over the UAV ``[A_U]`` and BS ``[A_B]`` action entries the actor controls.
+
+    ``learn`` lists parts of :data:`LEARNABLE_PARTS` (or is ``"all"``); entries not
+    listed are taken from the prior unchanged.
+    """
+    parts = set(LEARNABLE_PARTS) if learn in ("all", ["all"], ("all",)) else set(learn)
+    unknown = sorted(parts - set(LEARNABLE_PARTS))
+    if unknown:
+        raise ValueError(f"algo.learn: unknown part {unknown[0]!r}; choose from "
+                         f"{', '.join(LEARNABLE_PARTS)} or all")
+    k, l, m = env_cfg.num_devices, env_cfg.hop2_subcarriers, env_cfg.num_uavs
+    sizes = {"move": 2, "score": k, "power": 1, "weight": l, "cpu": 1}
+    uav = torch.cat([torch.full((sizes[p],), float(p in parts)) for p in UAV_PARTS])
+    bs = torch.cat([torch.full((m * l,), float("bs_score" in parts)),
+                    torch.full((m,), float("bs_cpu" in parts))])
+    return uav, bs
+
+
+class PerAgentLinear(nn.Module):
+    """M independent affine maps: ``y[..., m, :, :] = x[..., m, :, :] @ W_m + b_m``.
+
+    Input ``[*, M, K, n_in]`` (K items per agent, the same map for all K items of
+    one agent) -> ``[*, M, K, n_out]``. Weights ``[M, n_in, n_out]`` keep the
+    leading agent dim federation mixes. Initialised like ``nn.Linear``.
+    """
+
+    def __init__(self, n_agents: int, n_in: int, n_out: int, *,
+                 device: torch.device | str | None = None) -> None:
+        super().__init__()
+        bound = 1.0 / n_in ** 0.5
+        self.weight = nn.Parameter(torch.empty(n_agents, n_in, n_out, device=device)
+                                   .uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.empty(n_agents, 1, n_out, device=device)
+                                 .uniform_(-bound, bound))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.einsum("...mkf,mfh->...mkh", x, self.weight) + self.bias
+
+
+class SharedScoreUavNet(nn.Module):
+    """UAV actor body whose K device scores come from one per-device head (SPEC §10b).
+
+    A trunk (one MLP per UAV) maps the whole observation to the non-score outputs
+    (move, power, weights, cpu) and an embedding ``h_m``; the score of device k is
+    ``g_m(x_{m,k}, h_m)``, the same small MLP ``g_m`` for every device, ``x_{m,k}``
+    the device's own 8 observation entries (:func:`uav_device_features`). Permuting
+    the devices in the observation therefore permutes the scores (equivariance):
+    "schedule the oldest" is one function of a device's features, not K outputs.
+    Returns pre-activations ``[*, M, A_U]`` in the SPEC §9 layout.
+    """
+
+    def __init__(self, env_cfg: EnvConfig, *, hidden: tuple[int, ...],
+                 activation: type[nn.Module], embed: int = 16, head_hidden: int = 32,
+                 layernorm: bool = False, device: torch.device | str | None = None) -> None:
+        super().__init__()
+        self.k = env_cfg.num_devices
+        self.m = env_cfg.num_uavs
+        self.n_rest = env_cfg.uav_action_dim - self.k
+        self.embed = embed
+        self.trunk = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=self.n_rest + embed,
+                                n_agents=self.m, hidden=hidden, activation=activation,
+                                layernorm=layernorm, device=device)
+        n_feat = 8 + embed
+        self.head_in = PerAgentLinear(self.m, n_feat, head_hidden, device=device)
+        self.head_act = activation()
+        self.head_out = PerAgentLinear(self.m, head_hidden, 1, device=device)
+
+    def last_layers(self) -> list[torch.Tensor]:
+        """Parameters of the output layers (zeroed for a residual policy)."""
+        return [*_mlp_last_layer(self.trunk), self.head_out.weight, self.head_out.bias]
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        from uavmec.env.observations import uav_device_features
+
+        out = self.trunk(obs)                                    # [*, M, n_rest + E]
+        rest, h = out[..., :self.n_rest], out[..., self.n_rest:]
+        feats = uav_device_features(obs, self.k)                 # [*, M, K, 8]
+        h = h.unsqueeze(-2).expand(*feats.shape[:-1], self.embed)
+        scores = self.head_out(self.head_act(self.head_in(torch.cat([feats, h], -1))))
+        scores = scores.squeeze(-1)                              # [*, M, K]
+        return torch.cat([rest[..., :2], scores, rest[..., 2:]], dim=-1)
+
+
+class ActionHead(nn.Module):
+    """Pre-activations -> actions in [-1, 1]: ``tanh(u)``, or residual on a prior.
+
+    Without a prior: ``a = tanh(u)``. With a prior (residual policy learning,
+    Silver et al. 2018; SPEC §10b): ``a = clip(a_prior + β·mask·tanh(u), −1, 1)``,
+    ``mask`` the entries the actor controls (``algo.learn``); the body's output
+    layer starts at zero, so the untrained policy is exactly the prior.
+    """
+
+    def __init__(self, body: nn.Module, *, residual: bool = False, scale: float = 0.5,
+                 mask: torch.Tensor | None = None) -> None:
+        super().__init__()
+        self.body = body
+        self.residual = residual
+        self.scale = float(scale)
+        if residual:
+            self.register_buffer("mask", mask if mask is not None else torch.ones(1))
+            with torch.no_grad():
+                for p in _last_layers(body):
+                    p.zero_()
+
+    def forward(self, obs: torch.Tensor, prior: torch.Tensor | None = None) -> torch.Tensor:
+        u = self.body(obs)
+        if not self.residual:
+            return torch.tanh(u)
+        return (prior + self.scale * self.mask * torch.tanh(u)).clamp(-1.0, 1.0)
+
+
+def _mlp_last_layer(mlp: MultiAgentMLP) -> list[torch.Tensor]:
+    names = sorted({int(n.split(".")[1]) for n, _ in mlp.named_parameters()})
+    return [p for n, p in mlp.named_parameters() if int(n.split(".")[1]) == names[-1]]
+
+
+def _last_layers(body: nn.Module) -> list[torch.Tensor]:
+    if isinstance(body, SharedScoreUavNet):
+        return body.last_layers()
+    return _mlp_last_layer(body)
+
+
+def _multi_mlp(*, n_in: int, n_out: int, n_agents: int, hidden: tuple[int, ...],
+               activation: type[nn.Module], layernorm: bool = False,
+               device: torch.device | str | None) -> MultiAgentMLP:
+    """``n_agents`` independent MLPs ``[*, n_agents, n_in] -> [*, n_agents, n_out]`` (linear out)."""
+    norm = {}
+    if layernorm:
+        norm = {"norm_class": nn.LayerNorm,
+                "norm_kwargs": [{"normalized_shape": h} for h in hidden]}
+    return MultiAgentMLP(
         n_agent_inputs=n_in, n_agent_outputs=n_out, n_agents=n_agents,
         centralized=False, share_params=False, depth=len(hidden), num_cells=list(hidden),
-        activation_class=activation, device=device,
+        activation_class=activation, device=device, **norm,
     )
-    return nn.Sequential(mlp, nn.Tanh())
 
 
 def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
-                   device: torch.device | str | None = None) -> TensorDictModule:
+                   device: torch.device | str | None = None, score_head: str = "mlp",
+                   prior: str = "none", prior_scale: float = 0.5,
+                   mask: torch.Tensor | None = None) -> TensorDictModule:
     """μ_m(o_m) for all M UAVs: ``("uav","observation") [*,M,O_U] -> ("uav","action") [*,M,A_U]``.
+
+    Args:
+        score_head: ``"mlp"`` (K score outputs of the MLP) or ``"shared"``
+            (:class:`SharedScoreUavNet`).
+        prior: ``"none"`` or a prior name; with a prior the module also reads
+            ``("uav","prior_action")`` and is residual on it (:class:`ActionHead`).
 
     Examples:
         >>> cfg = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
@@ -112,18 +256,34 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
         >>> actor.out_keys
         [('uav', 'action')]
     """
-    module = _tanh_mlp(n_in=env_cfg.uav_obs_dim, n_out=env_cfg.uav_action_dim,
-                       n_agents=env_cfg.num_uavs, hidden=net.actor_hidden,
-                       activation=net.activation_class, device=device)
-    return TensorDictModule(module, in_keys=[("uav", "observation")], out_keys=[("uav", "action")])
+    if score_head == "mlp":
+        body: nn.Module = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=env_cfg.uav_action_dim,
+                                     n_agents=env_cfg.num_uavs, hidden=net.actor_hidden,
+                                     activation=net.activation_class, device=device)
+    elif score_head == "shared":
+        body = SharedScoreUavNet(env_cfg, hidden=net.actor_hidden,
+                                 activation=net.activation_class, device=device)
+    else:
+        raise ValueError(f"score_head must be mlp or shared, got {score_head!r}")
+    residual = prior != "none"
+    module = ActionHead(body, residual=residual, scale=prior_scale,
+                        mask=None if mask is None else mask.to(device))
+    in_keys = [("uav", "observation")] + ([("uav", "prior_action")] if residual else [])
+    return TensorDictModule(module, in_keys=in_keys, out_keys=[("uav", "action")])
 
 
 def make_bs_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
-                  device: torch.device | str | None = None) -> TensorDictModule:
+                  device: torch.device | str | None = None, prior: str = "none",
+                  prior_scale: float = 0.5, mask: torch.Tensor | None = None
+                  ) -> TensorDictModule:
     """μ_BS(o_BS): ``("bs","observation") [*,1,O_B] -> ("bs","action") [*,1,A_B]``."""
-    module = _tanh_mlp(n_in=env_cfg.bs_obs_dim, n_out=env_cfg.bs_action_dim, n_agents=1,
-                       hidden=net.actor_hidden, activation=net.activation_class, device=device)
-    return TensorDictModule(module, in_keys=[("bs", "observation")], out_keys=[("bs", "action")])
+    body = _multi_mlp(n_in=env_cfg.bs_obs_dim, n_out=env_cfg.bs_action_dim, n_agents=1,
+                      hidden=net.actor_hidden, activation=net.activation_class, device=device)
+    residual = prior != "none"
+    module = ActionHead(body, residual=residual, scale=prior_scale,
+                        mask=None if mask is None else mask.to(device))
+    in_keys = [("bs", "observation")] + ([("bs", "prior_action")] if residual else [])
+    return TensorDictModule(module, in_keys=in_keys, out_keys=[("bs", "action")])
 
 
 def make_joint_policy(uav_actor: TensorDictModule, bs_actor: TensorDictModule) -> TensorDictSequential:
@@ -137,8 +297,16 @@ def make_joint_policy(uav_actor: TensorDictModule, bs_actor: TensorDictModule) -
 
 
 def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
-                device: torch.device | str | None = None
+                device: torch.device | str | None = None, score_head: str = "mlp",
+                prior: str = "none", prior_scale: float = 0.5,
+                learn: tuple[str, ...] | list[str] | str = "all"
                 ) -> tuple[TensorDictModule, TensorDictModule]:
-    """``(uav_actor, bs_actor)`` freshly initialised."""
-    return (make_uav_actor(env_cfg, net=net, device=device),
-            make_bs_actor(env_cfg, net=net, device=device))
+    """``(uav_actor, bs_actor)`` freshly initialised (options: see :func:`make_uav_actor`)."""
+    if prior == "none" and learn not in ("all", ["all"], ("all",)):
+        raise ValueError("algo.learn restricts what the actor controls on top of a prior; "
+                         "set algo.prior=greedy or leave algo.learn=all")
+    uav_mask, bs_mask = action_part_masks(env_cfg, learn)
+    return (make_uav_actor(env_cfg, net=net, device=device, score_head=score_head,
+                           prior=prior, prior_scale=prior_scale, mask=uav_mask),
+            make_bs_actor(env_cfg, net=net, device=device, prior=prior,
+                          prior_scale=prior_scale, mask=bs_mask))

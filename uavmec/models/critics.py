@@ -20,6 +20,7 @@ action (:func:`joint_action_dim`).
 from __future__ import annotations
 
 import torch
+from torch import nn
 from tensordict.nn import TensorDictModule
 from torchrl.modules import MLP, MultiAgentMLP
 
@@ -41,39 +42,52 @@ def _group_sizes(env_cfg: EnvConfig) -> dict[str, tuple[int, int, int]]:
             "bs": (1, env_cfg.bs_obs_dim, env_cfg.bs_action_dim)}
 
 
+def _norm(hidden: tuple[int, ...], layernorm: bool) -> dict:
+    """MLP keyword arguments for a LayerNorm after every hidden layer (SPEC §10b), or none."""
+    if not layernorm:
+        return {}
+    return {"norm_class": nn.LayerNorm, "norm_kwargs": [{"normalized_shape": h} for h in hidden]}
+
+
 def _multi_mlp(*, n_in: int, n_agents: int, hidden: tuple[int, ...], net: NetworkConfig,
-               device: torch.device | str | None) -> MultiAgentMLP:
+               device: torch.device | str | None, layernorm: bool = False) -> MultiAgentMLP:
     return MultiAgentMLP(
         n_agent_inputs=n_in, n_agent_outputs=1, n_agents=n_agents, centralized=False,
         share_params=False, depth=len(hidden), num_cells=list(hidden),
-        activation_class=net.activation_class, device=device,
+        activation_class=net.activation_class, device=device, **_norm(hidden, layernorm),
     )
 
 
 def make_central_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
-                        device: torch.device | str | None = None) -> TensorDictModule:
+                        device: torch.device | str | None = None,
+                        layernorm: bool = False) -> TensorDictModule:
     """MADDPG ``Q_i(s, a_1..a_N)`` for every agent of ``group`` (hidden: ``global_critic_hidden``)."""
     n_agents = _group_sizes(env_cfg)[group][0]
     module = _multi_mlp(n_in=env_cfg.state_dim + joint_action_dim(env_cfg), n_agents=n_agents,
-                        hidden=net.global_critic_hidden, net=net, device=device)
+                        hidden=net.global_critic_hidden, net=net, device=device,
+                        layernorm=layernorm)
     return TensorDictModule(module, in_keys=[(group, "critic_state"), (group, "joint_action")],
                             out_keys=[(group, "state_action_value")])
 
 
 def make_local_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
-                      device: torch.device | str | None = None) -> TensorDictModule:
+                      device: torch.device | str | None = None,
+                      layernorm: bool = False) -> TensorDictModule:
     """FRL ``Q_i(o_i, a_i)`` for every agent of ``group`` (hidden: ``local_critic_hidden``)."""
     n_agents, obs_dim, act_dim = _group_sizes(env_cfg)[group]
     module = _multi_mlp(n_in=obs_dim + act_dim, n_agents=n_agents,
-                        hidden=net.local_critic_hidden, net=net, device=device)
+                        hidden=net.local_critic_hidden, net=net, device=device,
+                        layernorm=layernorm)
     return TensorDictModule(module, in_keys=[(group, "observation"), (group, "action")],
                             out_keys=[(group, "local_value")])
 
 
 def make_global_critic(env_cfg: EnvConfig, *, net: NetworkConfig,
-                       device: torch.device | str | None = None) -> TensorDictModule:
+                       device: torch.device | str | None = None,
+                       layernorm: bool = False) -> TensorDictModule:
     """FRL ``Q^g(s, a_all)``, one network; call twice for twin critics."""
     module = MLP(in_features=env_cfg.state_dim + joint_action_dim(env_cfg), out_features=1,
                  depth=len(net.global_critic_hidden), num_cells=list(net.global_critic_hidden),
-                 activation_class=net.activation_class, device=device)
+                 activation_class=net.activation_class, device=device,
+                 **_norm(net.global_critic_hidden, layernorm))
     return TensorDictModule(module, in_keys=["state", "joint_action"], out_keys=["global_value"])

@@ -10,9 +10,16 @@ the same pieces:
 * for the actor losses, one joint action per agent in which only that agent's
   slot is replaced by its current policy output (:func:`per_agent_joint_actions`),
   so that all M+1 agents' ``Q(s, a_{-i}, μ_i(o_i))`` are one batched call;
-* TD(0) targets ``y = r + γ·(1 − terminated)·Q'`` (bootstrap through truncation,
+* TD targets ``y = R + γ^k·(1 − terminated)·Q'`` (bootstrap through truncation,
   not termination), built in the loss rather than by a TorchRL value estimator
-  because each target mixes both groups' actions.
+  because each target mixes both groups' actions. ``k = 1`` and ``R = r`` for
+  plain TD(0); with n-step returns (TorchRL's ``MultiStepTransform`` on the
+  replay buffer, SPEC §10b) ``R`` is the discounted n-step sum and ``k`` is the
+  batch's ``"steps_to_next_obs"`` (fewer than n where an episode ended inside).
+* optional reward centring (Naik et al. 2024, SPEC §10b): a running estimate r̄
+  of each agent's mean reward is subtracted, ``R − r̄·(1 − γ^k)/(1 − γ)``; it
+  shifts every Q by the constant r̄/(1 − γ), so the greedy action is unchanged,
+  while the critics fit values of O(1) instead of O(−100).
 """
 
 from __future__ import annotations
@@ -59,9 +66,21 @@ def per_agent_joint_actions(uav_batch: Tensor, bs_batch: Tensor, uav_pi: Tensor,
     return torch.cat([uav.flatten(-2), bs.flatten(-2)], dim=-1)
 
 
-def td0_target(reward: Tensor, terminated: Tensor, next_value: Tensor, gamma: float) -> Tensor:
-    """``y = r + γ·(1 − terminated)·Q'`` (all shaped alike, e.g. ``[N, n, 1]``)."""
+def td0_target(reward: Tensor, terminated: Tensor, next_value: Tensor,
+               gamma: float | Tensor) -> Tensor:
+    """``y = r + γ·(1 − terminated)·Q'`` (all shaped alike, e.g. ``[N, n, 1]``).
+
+    ``gamma`` may be a tensor broadcastable to ``reward`` (per-sample ``γ^k`` of
+    n-step returns).
+    """
     return reward + gamma * (~terminated.bool()).to(reward.dtype) * next_value
+
+
+def _unsqueeze_to(x: Tensor, ndim: int) -> Tensor:
+    """``[N, 1]`` -> ``[N, 1, ..., 1]`` with ``ndim`` dims (broadcast over agents)."""
+    while x.ndim < ndim:
+        x = x.unsqueeze(-2)
+    return x
 
 
 def _next(key: NestedKey) -> tuple[str, ...]:
@@ -107,11 +126,19 @@ class TwoGroupLoss(LossModule):
     _critic_names: tuple[str, ...] = ()
 
     def __init__(self, *, uav_actor: TensorDictModule, bs_actor: TensorDictModule,
-                 gamma: float = 0.99) -> None:
+                 gamma: float = 0.99, reward_centering: bool = False,
+                 centering_rate: float = 1e-2) -> None:
         super().__init__()
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        if not 0.0 < centering_rate <= 1.0:
+            raise ValueError(f"centering_rate must be in (0, 1], got {centering_rate}")
         self.gamma = float(gamma)
+        self.reward_centering = bool(reward_centering)
+        self.centering_rate = float(centering_rate)
+        # running mean reward per group (r̄), updated from every critic batch; NaN = unset
+        self.register_buffer("reward_mean_uav", torch.tensor(float("nan")))
+        self.register_buffer("reward_mean_bs", torch.tensor(float("nan")))
         self._critic_names = ()
         # Kept out of the module tree: the actors' parameters are registered once,
         # as ``uav_actor_params`` / ``bs_actor_params`` (the same tensors).
@@ -158,29 +185,77 @@ class TwoGroupLoss(LossModule):
             return module(td)
 
     # ----------------------------------------------------------- actions
-    def _actor_actions(self, uav_obs: Tensor, bs_obs: Tensor, *,
+    def _actor_actions(self, tensordict: TensorDictBase, *, nxt: bool,
                        target: bool) -> tuple[Tensor, Tensor]:
-        """``μ(o)`` (online, with gradient) or ``μ'(o)`` (target) for both groups."""
+        """``μ(o)`` (online, with gradient) or ``μ'(o)`` (target) for both groups.
+
+        Each actor reads its own ``in_keys`` (the observation, and the prior's
+        action when the actor is residual on a prior) from the batch root, or from
+        ``"next"`` when ``nxt``.
+        """
         out = []
-        for name, obs in (("uav_actor", uav_obs), ("bs_actor", bs_obs)):
+        for name in ("uav_actor", "bs_actor"):
             module = getattr(self, name)
             params = getattr(self, f"target_{name}_params" if target else f"{name}_params")
-            td = TensorDict({module.in_keys[0]: obs}, batch_size=obs.shape[:-2])
+            inputs = {key: tensordict.get(_next(key) if nxt else key).detach()
+                      for key in module.in_keys}
+            first = next(iter(inputs.values()))
+            td = TensorDict(inputs, batch_size=first.shape[:-2])
             out.append(self._call(name, params, td).get(module.out_keys[0]))
         return out[0], out[1]
 
     def online_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
         """``(μ_uav(o) [N,M,A_U], μ_bs(o) [N,1,A_B])`` from the batch's observations, with grad."""
-        k = self.tensor_keys
-        return self._actor_actions(tensordict.get(k.uav_observation).detach(),
-                                   tensordict.get(k.bs_observation).detach(), target=False)
+        return self._actor_actions(tensordict, nxt=False, target=False)
 
     def target_policy_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
         """``μ'(o')`` for both groups, from the next observations, without grad."""
-        k = self.tensor_keys
         with torch.no_grad():
-            return self._actor_actions(tensordict.get(_next(k.uav_observation)),
-                                       tensordict.get(_next(k.bs_observation)), target=True)
+            return self._actor_actions(tensordict, nxt=True, target=True)
+
+    def prior_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor] | None:
+        """The prior's ``(uav, bs)`` actions stored in the batch, or ``None`` without a prior."""
+        keys = [key for name in ("uav_actor", "bs_actor") for key in getattr(self, name).in_keys
+                if unravel_key(key)[-1] == "prior_action"]
+        if len(keys) != 2:
+            return None
+        return tensordict.get(keys[0]).detach(), tensordict.get(keys[1]).detach()
+
+    # ----------------------------------------------------------- targets
+    def discount(self, tensordict: TensorDictBase) -> Tensor:
+        """Per-sample bootstrap discount ``γ^k`` ``[N, 1]``: ``k`` from ``"steps_to_next_obs"``
+        (n-step returns) or 1 (TD(0))."""
+        ref = tensordict.get(_next(self.tensor_keys.bs_reward))
+        n = ref.shape[0]
+        steps = tensordict.get("steps_to_next_obs", None)
+        if steps is None:
+            return torch.full((n, 1), self.gamma, dtype=ref.dtype, device=ref.device)
+        return torch.pow(torch.tensor(self.gamma, dtype=ref.dtype, device=ref.device),
+                         steps.reshape(n, 1).to(ref.dtype))
+
+    def centred_reward(self, tensordict: TensorDictBase, group: str, *,
+                       update: bool = False) -> Tensor:
+        """The (n-step) reward of ``group``, minus ``r̄·(1 − γ^k)/(1 − γ)`` when centring is on.
+
+        With ``update``, r̄ first moves toward this batch's per-step mean reward
+        (EMA with rate ``centering_rate``; the first batch sets it).
+        """
+        reward, _ = self._reward_terminated(tensordict, group)
+        if not self.reward_centering:
+            return reward
+        gk = _unsqueeze_to(self.discount(tensordict), reward.ndim)
+        # Σ_{i<k} γ^i = (1 − γ^k)/(1 − γ), k steps summed into this reward
+        horizon = (1.0 - gk) / (1.0 - self.gamma) if self.gamma < 1.0 else \
+            _unsqueeze_to(tensordict.get("steps_to_next_obs", torch.ones_like(gk[..., 0]))
+                          .reshape(gk.shape[0], 1).to(reward.dtype), reward.ndim)
+        buf = getattr(self, f"reward_mean_{group}")
+        if update:
+            with torch.no_grad():
+                batch_mean = (reward / horizon).mean()
+                new = batch_mean if torch.isnan(buf) else buf + self.centering_rate * (batch_mean - buf)
+                buf.copy_(new)
+        mean = torch.nan_to_num(buf, nan=0.0)
+        return reward - mean * horizon
 
     def batch_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
         """Replayed ``(uav [N,M,A_U], bs [N,1,A_B])`` actions, detached."""

@@ -29,6 +29,7 @@ from uavmec.models import NetworkConfig, make_actors, make_global_critic, make_l
 from uavmec.objectives.common import (
     TwoGroupLoss,
     _next,
+    _unsqueeze_to,
     agent_sum_of_means,
     flat_joint_action,
     per_agent_joint_actions,
@@ -72,8 +73,10 @@ class FRLLoss(TwoGroupLoss):
                  global_critics: list[TensorDictModule],
                  uav_local_critic: TensorDictModule | None = None,
                  bs_local_critic: TensorDictModule | None = None,
-                 gamma: float = 0.99, policy_noise: float = 0.2, noise_clip: float = 0.5) -> None:
-        super().__init__(uav_actor=uav_actor, bs_actor=bs_actor, gamma=gamma)
+                 gamma: float = 0.99, policy_noise: float = 0.2, noise_clip: float = 0.5,
+                 reward_centering: bool = False) -> None:
+        super().__init__(uav_actor=uav_actor, bs_actor=bs_actor, gamma=gamma,
+                         reward_centering=reward_centering)
         if len(global_critics) not in (1, 2):
             raise ValueError(f"global_critics must hold 1 or 2 modules, got {len(global_critics)}")
         if (uav_local_critic is None) != (bs_local_critic is None):
@@ -94,17 +97,25 @@ class FRLLoss(TwoGroupLoss):
     def from_config(cls, env_cfg: EnvConfig, *, net: NetworkConfig,
                     use_local_critics: bool = True, twin_global: bool = True,
                     gamma: float = 0.99, policy_noise: float = 0.2, noise_clip: float = 0.5,
-                    device: torch.device | str | None = None) -> "FRLLoss":
-        """Build fresh networks sized for ``env_cfg`` (ablation flags included) and wrap them."""
-        uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device)
-        globals_ = [make_global_critic(env_cfg, net=net, device=device)
+                    device: torch.device | str | None = None, critic_layernorm: bool = False,
+                    reward_centering: bool = False, **actor_options) -> "FRLLoss":
+        """Build fresh networks sized for ``env_cfg`` (ablation flags included) and wrap them.
+
+        ``actor_options`` go to :func:`~uavmec.models.make_actors` (``score_head``,
+        ``prior``, ``prior_scale``, ``learn``).
+        """
+        uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device, **actor_options)
+        ln = {"layernorm": critic_layernorm}
+        globals_ = [make_global_critic(env_cfg, net=net, device=device, **ln)
                     for _ in range(2 if twin_global else 1)]
         local = {}
         if use_local_critics:
-            local = {f"{g}_local_critic": make_local_critic(env_cfg, g, net=net, device=device)
+            local = {f"{g}_local_critic": make_local_critic(env_cfg, g, net=net, device=device,
+                                                            **ln)
                      for g in ("uav", "bs")}
         return cls(uav_actor=uav_actor, bs_actor=bs_actor, global_critics=globals_, **local,
-                   gamma=gamma, policy_noise=policy_noise, noise_clip=noise_clip)
+                   gamma=gamma, policy_noise=policy_noise, noise_clip=noise_clip,
+                   reward_centering=reward_centering)
 
     @property
     def twin_global(self) -> bool:
@@ -151,9 +162,10 @@ class FRLLoss(TwoGroupLoss):
             q_next = torch.stack([self.global_q(p, next_state, joint_next)
                                   for p in self.target_global_critic_params.unbind(0)])
             q_next = q_next.min(0).values                                 # [N, 1]
-            reward, terminated = self._reward_terminated(tensordict, "bs")
+            _, terminated = self._reward_terminated(tensordict, "bs")
+            reward = self.centred_reward(tensordict, "bs", update=True)
             return td0_target(reward.reshape(q_next.shape), terminated.reshape(q_next.shape),
-                              q_next, self.gamma)
+                              q_next, self.discount(tensordict))
 
     def local_targets(self, tensordict: TensorDictBase) -> dict[str, Tensor]:
         """``y_i = r_i + γ·(1 − terminated_i)·Q'_i(o'_i, μ'_i(o'_i))`` per group (no grad)."""
@@ -165,8 +177,11 @@ class FRLLoss(TwoGroupLoss):
                 obs_next = tensordict.get(_next(getattr(k, f"{group}_observation")))
                 q_next = self.local_q(group, getattr(self, f"target_{group}_local_critic_params"),
                                       obs_next, actions[group])
-                reward, terminated = self._reward_terminated(tensordict, group)
-                out[group] = td0_target(reward, terminated, q_next, self.gamma)
+                _, terminated = self._reward_terminated(tensordict, group)
+                # the BS reward's r̄ was updated by the global target of this batch
+                reward = self.centred_reward(tensordict, group, update=group == "uav")
+                gk = _unsqueeze_to(self.discount(tensordict), reward.ndim)
+                out[group] = td0_target(reward, terminated, q_next, gk)
         return out
 
     def critic_loss(self, tensordict: TensorDictBase) -> TensorDict:

@@ -24,6 +24,7 @@ from uavmec.models import NetworkConfig, make_actors, make_central_critic
 from uavmec.objectives.common import (
     TwoGroupLoss,
     _next,
+    _unsqueeze_to,
     agent_sum_of_means,
     flat_joint_action,
     per_agent_joint_actions,
@@ -58,20 +59,27 @@ class MADDPGLoss(TwoGroupLoss):
 
     def __init__(self, *, uav_actor: TensorDictModule, bs_actor: TensorDictModule,
                  uav_critic: TensorDictModule, bs_critic: TensorDictModule,
-                 gamma: float = 0.99) -> None:
-        super().__init__(uav_actor=uav_actor, bs_actor=bs_actor, gamma=gamma)
+                 gamma: float = 0.99, reward_centering: bool = False) -> None:
+        super().__init__(uav_actor=uav_actor, bs_actor=bs_actor, gamma=gamma,
+                         reward_centering=reward_centering)
         self._add_network(uav_critic, "uav_critic")
         self._add_network(bs_critic, "bs_critic")
 
     @classmethod
     def from_config(cls, env_cfg: EnvConfig, *, net: NetworkConfig, gamma: float = 0.99,
-                    device: torch.device | str | None = None) -> "MADDPGLoss":
-        """Build fresh networks sized for ``env_cfg`` and wrap them."""
-        uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device)
+                    device: torch.device | str | None = None, critic_layernorm: bool = False,
+                    reward_centering: bool = False, **actor_options) -> "MADDPGLoss":
+        """Build fresh networks sized for ``env_cfg`` and wrap them.
+
+        ``actor_options`` go to :func:`~uavmec.models.make_actors` (``score_head``,
+        ``prior``, ``prior_scale``, ``learn``).
+        """
+        uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device, **actor_options)
+        ln = {"layernorm": critic_layernorm}
         return cls(uav_actor=uav_actor, bs_actor=bs_actor,
-                   uav_critic=make_central_critic(env_cfg, "uav", net=net, device=device),
-                   bs_critic=make_central_critic(env_cfg, "bs", net=net, device=device),
-                   gamma=gamma)
+                   uav_critic=make_central_critic(env_cfg, "uav", net=net, device=device, **ln),
+                   bs_critic=make_central_critic(env_cfg, "bs", net=net, device=device, **ln),
+                   gamma=gamma, reward_centering=reward_centering)
 
     # ----------------------------------------------------------- critics
     def central_q(self, group: str, params: TensorDictBase, state: Tensor,
@@ -108,8 +116,10 @@ class MADDPGLoss(TwoGroupLoss):
                                                        joint_next.shape[-1])
                 q_next = self.central_q(group, getattr(self, f"target_{group}_critic_params"),
                                         next_state, rows)
-                reward, terminated = self._reward_terminated(tensordict, group)
-                out[group] = td0_target(reward, terminated, q_next, self.gamma)
+                _, terminated = self._reward_terminated(tensordict, group)
+                reward = self.centred_reward(tensordict, group, update=True)
+                gk = _unsqueeze_to(self.discount(tensordict), reward.ndim)
+                out[group] = td0_target(reward, terminated, q_next, gk)
         return out
 
     def critic_loss(self, tensordict: TensorDictBase) -> TensorDict:

@@ -5,9 +5,12 @@ or :class:`~uavmec.objectives.FRLLoss`). Each :meth:`Learner.update` call on a
 replay batch does
 
 1. one critic step (Adam, lr 1e-3 by default);
-2. every ``policy_delay`` critic steps (FRL 2, MADDPG 1): one actor step
-   (Adam, lr 1e-4), then a soft update ``θ' ← (1 − τ)·θ' + τ·θ`` of **all**
-   targets (``torchrl.objectives.SoftUpdate``);
+2. every ``policy_delay`` critic steps (FRL 2, MADDPG 1), once ``critic_warmup``
+   critic steps are done: one actor step (Adam, lr 1e-4); then a soft update
+   ``θ' ← (1 − τ)·θ' + τ·θ`` of **all** targets (``torchrl.objectives.SoftUpdate``)
+   — after each actor step (``target_update="actor"``, SPEC §10) or after every
+   critic step (``"critic"``, SPEC §10b: k critic steps then give τ·k effective
+   backups instead of τ·k/d);
 3. every ``federation_every`` actor steps (FRL only, default 10): one synchronous
    federation round of the online UAV actors (:mod:`uavmec.objectives.federation`).
 
@@ -66,7 +69,8 @@ class Learner:
 
     def __init__(self, loss: TwoGroupLoss, *, critic_lr: float = 1e-3, actor_lr: float = 1e-4,
                  tau: float = 5e-4, policy_delay: int = 1, federation: Federation | None = None,
-                 max_grad_norm: float | None = None, action_reg: float = 0.0) -> None:
+                 max_grad_norm: float | None = None, action_reg: float = 0.0,
+                 target_update: str = "actor", critic_warmup: int = 0) -> None:
         if isinstance(policy_delay, bool) or not isinstance(policy_delay, int) or policy_delay < 1:
             raise ValueError(f"policy_delay must be an integer ≥ 1, got {policy_delay!r}")
         if not 0.0 < tau <= 1.0:
@@ -75,6 +79,17 @@ class Learner:
             raise ValueError(f"max_grad_norm must be > 0 or None, got {max_grad_norm}")
         if action_reg < 0:
             raise ValueError(f"action_reg must be ≥ 0, got {action_reg}")
+        if target_update not in ("actor", "critic"):
+            raise ValueError(f"target_update must be actor or critic, got {target_update!r}")
+        if isinstance(critic_warmup, bool) or not isinstance(critic_warmup, int) \
+                or critic_warmup < 0:
+            raise ValueError(f"critic_warmup must be an integer ≥ 0, got {critic_warmup!r}")
+        self.target_update = target_update
+        self.critic_warmup = critic_warmup
+        # read by the training loop (set by make_learner from the algo config)
+        self.n_step = 1                              # n of the n-step returns in the replay
+        self.prior = "none"                          # heuristic the actors are residual on
+        self.prefill = {"greedy": 0, "random": 0}    # iterations of heuristic episodes in replay
         self.action_reg = float(action_reg)
         self.loss = loss
         self.policy_delay = policy_delay
@@ -123,16 +138,19 @@ class Learner:
             logs["grad_norm_critic"] = norm
         logs["actor_updated"] = 0.0
         logs["federated"] = 0.0
-        if self.critic_updates % self.policy_delay == 0:
+        if self.target_update == "critic":
+            self.target_updater.step()
+        if self.critic_updates > self.critic_warmup and self.critic_updates % self.policy_delay == 0:
             actor_out = self.loss.actor_loss(batch)
             total = actor_out["loss_actor"]
             if self.action_reg > 0:
-                reg = self.action_reg * pre_tanh_penalty(*self.loss.online_actions(batch))
+                reg = self.action_reg * self.action_penalty(batch)
                 actor_out.set("loss_action_reg", reg)
                 total = total + reg
             norm = self._step(self.actor_optim, total)
             self.actor_updates += 1
-            self.target_updater.step()
+            if self.target_update == "actor":
+                self.target_updater.step()
             logs.update({k: float(v.detach()) for k, v in actor_out.items()})
             logs["actor_updated"] = 1.0
             if norm is not None:
@@ -142,6 +160,18 @@ class Learner:
                 self.federation_rounds += 1
                 logs["federated"] = 1.0
         return logs
+
+    def action_penalty(self, batch: TensorDictBase) -> torch.Tensor:
+        """The regulariser ``action_reg`` scales: pre-tanh L2 (no prior) or the residual's L2.
+
+        Without a prior, :func:`pre_tanh_penalty` of the online actions; with a
+        prior, ``mean((a − a_prior)²)``, which keeps the policy near the prior.
+        """
+        actions = self.loss.online_actions(batch)
+        prior = self.loss.prior_actions(batch)
+        if prior is None:
+            return pre_tanh_penalty(*actions)
+        return torch.stack([(a - p).pow(2).mean() for a, p in zip(actions, prior)]).mean()
 
     # ----------------------------------------------------------- checkpoints
     def counters(self) -> dict[str, int]:
@@ -168,7 +198,12 @@ class Learner:
 
 
 _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
-           "max_grad_norm": None, "device": None, "seed": None, "action_reg": 0.0}
+           "max_grad_norm": None, "device": None, "seed": None, "action_reg": 0.0,
+           # SPEC §10b options, both algorithms (off = the paper's setting)
+           "n_step": 1, "reward_centering": False, "critic_layernorm": False,
+           "target_update": "actor", "critic_warmup": 0, "score_head": "mlp",
+           "prior": "none", "prior_scale": 0.5, "learn": "all",
+           "prefill_greedy": 0, "prefill_random": 0}
 _DEFAULTS: dict[str, dict[str, Any]] = {
     "maddpg": {**_COMMON, "policy_delay": 1},
     "frl": {**_COMMON, "policy_delay": 2, "federation_every": 10, "federation_weight": 0.5,
@@ -197,6 +232,20 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
         raise ValueError(f"unknown hyper-parameter {unknown[0]!r} for algo {algo!r}; "
                          f"valid: {', '.join(sorted(_DEFAULTS[algo]))}")
     hp = {**_DEFAULTS[algo], **hyper}
+    if isinstance(hp["learn"], (list, tuple)):
+        hp["learn"] = tuple(str(x) for x in hp["learn"])
+    for key in ("n_step",):
+        if isinstance(hp[key], bool) or not isinstance(hp[key], int) or hp[key] < 1:
+            raise ValueError(f"{key} must be an integer ≥ 1, got {hp[key]!r}")
+    for key in ("prefill_greedy", "prefill_random"):
+        if isinstance(hp[key], bool) or not isinstance(hp[key], int) or hp[key] < 0:
+            raise ValueError(f"{key} must be an integer ≥ 0 (iterations), got {hp[key]!r}")
+    if not 0.0 < float(hp["prior_scale"]) <= 2.0:
+        raise ValueError(f"prior_scale must be in (0, 2], got {hp['prior_scale']}")
+    actor_options = {"score_head": hp["score_head"], "prior": hp["prior"],
+                     "prior_scale": float(hp["prior_scale"]), "learn": hp["learn"]}
+    common = {"critic_layernorm": bool(hp["critic_layernorm"]),
+              "reward_centering": bool(hp["reward_centering"]), **actor_options}
     if isinstance(net, str):
         net = NetworkConfig.preset(net)
     elif not isinstance(net, NetworkConfig):
@@ -206,18 +255,24 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
             torch.manual_seed(int(hp["seed"]))
         if algo == "maddpg":
             loss: TwoGroupLoss = MADDPGLoss.from_config(env_cfg, net=net, gamma=hp["gamma"],
-                                                        device=hp["device"])
+                                                        device=hp["device"], **common)
         else:
             loss = FRLLoss.from_config(env_cfg, net=net, gamma=hp["gamma"],
                                        use_local_critics=hp["use_local_critics"],
                                        twin_global=hp["twin_global"],
                                        policy_noise=hp["policy_noise"],
-                                       noise_clip=hp["noise_clip"], device=hp["device"])
+                                       noise_clip=hp["noise_clip"], device=hp["device"],
+                                       **common)
     federation = None
     if algo == "frl" and hp["federation_every"] is not None:
         federation = Federation(num_agents=env_cfg.num_uavs, weight=hp["federation_weight"],
                                 every=int(hp["federation_every"]))
-    return Learner(loss, critic_lr=hp["critic_lr"], actor_lr=hp["actor_lr"], tau=hp["tau"],
-                   policy_delay=int(hp["policy_delay"]), federation=federation,
-                   action_reg=float(hp["action_reg"]),
-                   max_grad_norm=hp["max_grad_norm"])
+    learner = Learner(loss, critic_lr=hp["critic_lr"], actor_lr=hp["actor_lr"], tau=hp["tau"],
+                      policy_delay=int(hp["policy_delay"]), federation=federation,
+                      action_reg=float(hp["action_reg"]),
+                      max_grad_norm=hp["max_grad_norm"], target_update=str(hp["target_update"]),
+                      critic_warmup=int(hp["critic_warmup"]))
+    learner.n_step = int(hp["n_step"])
+    learner.prior = str(hp["prior"])
+    learner.prefill = {"greedy": int(hp["prefill_greedy"]), "random": int(hp["prefill_random"])}
+    return learner

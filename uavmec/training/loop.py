@@ -23,6 +23,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictSequential
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.envs.transforms import MultiStepTransform
 from torchrl.modules import AdditiveGaussianModule
 
 from uavmec.cli import UsageError
@@ -30,9 +31,34 @@ from uavmec.env.config import EnvConfig
 from uavmec.env.two_hop import TwoHopAoIEnv
 from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_torch_save, atomic_write_json
-from uavmec.training.learner import make_learner
+from uavmec.policies import make_heuristic
+from uavmec.policies.prior import with_prior
+from uavmec.training.diagnostics import rollout_diagnostics
+from uavmec.training.learner import Learner, make_learner
 
 CHECKPOINT = Path("checkpoints") / "last.pt"
+
+
+LEARNING_KEYS: tuple[str, ...] = (
+    "gamma", "action_reg", "n_step", "reward_centering", "critic_layernorm", "target_update",
+    "critic_warmup", "score_head", "prior", "prior_scale", "learn", "prefill_greedy",
+    "prefill_random")
+"""Algorithm keys a profile may set for both algorithms (``algo.<key>: null`` = the profile's)."""
+
+
+def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
+    """``algo`` with every ``null`` learning option filled from ``profile.learning``.
+
+    An explicit ``algo.<key>`` wins; a key neither sets is dropped, so the
+    learner's paper default (option off) applies.
+    """
+    out = dict(algo)
+    for key in LEARNING_KEYS:
+        if out.get(key) is None:
+            out.pop(key, None)
+            if (profile.learning or {}).get(key) is not None:
+                out[key] = profile.learning[key]
+    return out
 
 
 @dataclass
@@ -53,6 +79,8 @@ class Profile:
     eval_every: int
     eval_episodes: int
     checkpoint_every: int
+    learning: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """SPEC §10b options this profile picks for every algorithm (keys of :data:`LEARNING_KEYS`)."""
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> "Profile":
@@ -61,7 +89,7 @@ class Profile:
         if unknown:
             raise UsageError(f"`profile.{unknown[0]}` is not a profile key; valid keys: "
                              f"{', '.join(sorted(names))}")
-        missing = sorted(names - set(values))
+        missing = sorted(names - set(values) - {"learning"})
         if missing:
             raise UsageError(f"`profile.{missing[0]}` is missing")
         p = cls(**dict(values))
@@ -80,9 +108,74 @@ class Profile:
                              f"{self.warmup_iters!r}")
         if not 0.0 < float(self.tau) <= 1.0:
             raise UsageError(f"`profile.tau` must be in (0, 1], got {self.tau}")
+        unknown = sorted(set(self.learning or {}) - set(LEARNING_KEYS))
+        if unknown:
+            raise UsageError(f"`profile.learning.{unknown[0]}` is not a learning option; valid: "
+                             f"{', '.join(LEARNING_KEYS)}")
         s0, s1 = float(self.noise.get("sigma_init", -1)), float(self.noise.get("sigma_end", -1))
         if not (0.0 <= s1 <= s0):
             raise UsageError(f"`profile.noise` needs 0 ≤ sigma_end ≤ sigma_init, got {self.noise}")
+
+
+GROUP_DONE_KEYS = ["done", "terminated", "truncated",
+                   *[(g, k) for g in ("uav", "bs") for k in ("done", "terminated", "truncated")]]
+"""Every done flag of the env: left as they are by the n-step transform."""
+
+
+def make_multistep(learner: Learner) -> MultiStepTransform | None:
+    """TorchRL's ``MultiStepTransform`` for the learner's ``n_step`` (``None`` when 1).
+
+    Applied to each collected ``[num_envs, T]`` batch before it is flattened into
+    the replay buffer: ``("next", group, "reward")`` becomes the discounted sum of
+    up to n rewards (stopping at the end of an episode), ``"next"`` observations are
+    those n steps ahead, and ``"steps_to_next_obs"`` holds how many steps were
+    summed (the loss bootstraps with γ^k). The last n frames of each batch are
+    held back until the next batch arrives.
+    """
+    if learner.n_step <= 1:
+        return None
+    return MultiStepTransform(learner.n_step, learner.loss.gamma,
+                              reward_keys=[("uav", "reward"), ("bs", "reward")],
+                              done_key="done", done_keys=list(GROUP_DONE_KEYS))
+
+
+def _to_replay(batch: TensorDictBase, multistep: MultiStepTransform | None
+               ) -> TensorDictBase | None:
+    """``[B, T]`` collected frames -> flat ``[N]`` replay entries (n-step if asked)."""
+    batch = batch.exclude("info", ("next", "info"), ("collector",))
+    if multistep is not None:
+        batch = multistep.inv(batch)
+        if batch is None:
+            return None
+    return batch.reshape(-1)
+
+
+def prefill_replay(buffer: TensorDictReplayBuffer, env_cfg: EnvConfig, learner: Learner,
+                   profile: Profile, *, seed: int, device: str = "cpu") -> int:
+    """Put ``learner.prefill[name]`` iterations of heuristic episodes into the replay (SPEC §10b).
+
+    Each heuristic (``greedy``, ``random``) plays ``num_envs`` envs for
+    ``iterations × steps_per_iter`` slots with the exploration noise at
+    ``sigma_init`` on top, on seeds of its own, through the same n-step transform.
+    Returns the number of frames added.
+    """
+    added = 0
+    for index, name in enumerate(("greedy", "random")):
+        iters = int(learner.prefill.get(name, 0))
+        if iters <= 0:
+            continue
+        env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,),
+                                      seed=seed + 104_729 * (index + 1), device=device),
+                         learner.prior)
+        policy, _ = _explorer(env, make_heuristic(name, env_cfg, seed=seed + index), profile)
+        with torch.no_grad():
+            batch = env.rollout(iters * profile.steps_per_iter, policy,
+                                break_when_any_done=False)
+        flat = _to_replay(batch, make_multistep(learner))
+        if flat is not None:
+            buffer.extend(flat)
+            added += flat.numel()
+    return added
 
 
 def _explorer(env: TwoHopAoIEnv, policy: TensorDictSequential, profile: Profile
@@ -151,7 +244,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     Writes ``<run_dir>/metrics.json`` at the end and checkpoints on the way.
     """
     run_dir = Path(run_dir)
-    algo = dict(algo)
+    algo = resolve_learning(algo, profile)
     name = algo.pop("name", None)
     if name not in ("frl", "maddpg"):
         raise UsageError(f"`algo` must be one of frl, maddpg; got `{name}`")
@@ -181,31 +274,40 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
         print(f"resume: no checkpoint at {ckpt_path}; starting a new run")
 
     eval_seed = seed + eval_seed_offset
+    t0 = time.perf_counter()
     # a resumed run draws fresh episodes rather than replaying the first ones
-    env = TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,), seed=seed + 7919 * start_iter,
-                       device=device)
+    env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,),
+                                  seed=seed + 7919 * start_iter, device=device), learner.prior)
     explore, noises = _explorer(env, learner.policy, profile)
     for noise in noises:
         noise.step(start_iter)
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(profile.buffer_size, device=device),
                                     batch_size=profile.batch_size)
+    multistep = make_multistep(learner)
+    prefill_frames = prefill_replay(buffer, env_cfg, learner, profile, seed=seed + 7919 * start_iter,
+                                    device=device)
     remaining = profile.iterations - start_iter
     logger = _make_logger(logger_cfg or {"backend": "none"}, run_dir,
                           f"{name}-{profile.name}-seed{seed}")
     tracker = EpisodeTracker(profile.num_envs)
     if history["train_rewards"]:  # resumed: keep counting; the episode cut by the kill is lost
         tracker.completed = int(history["train_rewards"][-1]["episodes"])
-    t0 = time.perf_counter()
 
     def evaluate(iteration: int) -> dict[str, Any]:
         res = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
-                              seed=eval_seed, device=device)
-        rec = {"iteration": iteration, "frames": frames, "aoi_uav": res["aoi_uav"],
+                              seed=eval_seed, device=device, return_rollout=True,
+                              prior=learner.prior)
+        rollout = res.pop("rollout")
+        rec = {"iteration": iteration, "frames": frames, "updates": learner.critic_updates,
+               "actor_updates": learner.actor_updates,
+               "wall_s": wall_before + time.perf_counter() - t0, "aoi_uav": res["aoi_uav"],
                "aoi_bs": res["aoi_bs"], "reward_bs": res["reward_bs"]}
+        rec.update(rollout_diagnostics(learner.loss, rollout, env_cfg))
         history["eval"].append(rec)
         if logger is not None:
-            logger.log_scalar("eval/aoi_uav", res["aoi_uav"], step=frames)
-            logger.log_scalar("eval/aoi_bs", res["aoi_bs"], step=frames)
+            for key, value in rec.items():
+                if key.startswith(("aoi_", "action/", "critic/")):
+                    logger.log_scalar(f"eval/{key}", value, step=frames)
         return res
 
     if start_iter == 0:
@@ -226,7 +328,9 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                 if logger is not None:
                     logger.log_scalar("train/uav/episode_reward", rec["uav"], step=frames)
                     logger.log_scalar("train/bs/episode_reward", rec["bs"], step=frames)
-            buffer.extend(batch.exclude("info", ("next", "info")).reshape(-1))
+            flat = _to_replay(batch, multistep)
+            if flat is not None:
+                buffer.extend(flat)
             logs: dict[str, float] = {}
             if it - start_iter >= profile.warmup_iters:
                 for _ in range(profile.updates_per_iter):
@@ -261,9 +365,10 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
         bar.close()
     wall = wall_before + time.perf_counter() - t0
     final = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
-                            seed=eval_seed, device=device, keep_trajectory=True)
+                            seed=eval_seed, device=device, keep_trajectory=True,
+                            prior=learner.prior)
     return {"history": history, "final": final, "learner": learner, "wall_s": wall,
-            "frames": frames, "eval_seed": eval_seed}
+            "frames": frames, "eval_seed": eval_seed, "prefill_frames": prefill_frames}
 
 
 def write_metrics(run_dir: str | Path, metrics: Mapping[str, Any]) -> Path:
