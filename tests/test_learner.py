@@ -76,7 +76,7 @@ def test_soft_update_moves_targets_by_tau() -> None:
     learner = make_learner("frl", CFG, net=NET, seed=0, tau=tau, policy_delay=2,
                            federation_every=None)
     loss = learner.loss
-    key = ("module", "0", "params", "0", "weight")
+    key = ("module", "body", "params", "0", "weight")
     b = _batch()
 
     def snap():
@@ -146,4 +146,5 @@ def test_updates_change_only_what_they_should() -> None:
     before = copy.deepcopy(learner.loss.state_dict())
     learner.update(_batch())
     after = learner.loss.state_dict()
-    assert all(not torch.equal(before[k], after[k]) for k in before)   # d = 1: all move
+    assert all(not torch.equal(before[k], after[k]) for k in before
+               if not k.startswith("reward_mean"))   # d = 1: every network moves

@@ -13,3 +13,4 @@ noise: {sigma_init: 0.3, sigma_end: 0.05}
 eval_every: 50
 eval_episodes: 16
 checkpoint_every: 10
+learning: {}              # SPEC §10b options: none (the paper's setting)

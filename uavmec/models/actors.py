@@ -144,26 +144,27 @@ class SharedScoreUavNet(nn.Module):
     """UAV actor body whose K device scores come from one per-device head (SPEC §10b).
 
     A trunk (one MLP per UAV) maps the whole observation to the non-score outputs
-    (move, power, weights, cpu) and an embedding ``h_m``; the score of device k is
-    ``g_m(x_{m,k}, h_m)``, the same small MLP ``g_m`` for every device, ``x_{m,k}``
-    the device's own 8 observation entries (:func:`uav_device_features`). Permuting
+    (move, power, weights, cpu); the score of device k is ``g_m(x_{m,k}, c_m)``, the
+    same small MLP ``g_m`` for every device, ``x_{m,k}`` the device's own 8
+    observation entries (:func:`uav_device_features`) and ``c_m`` a context that
+    does not depend on the device order (the mean of the device features and the
+    UAV's own position, velocity, the UAV positions and t/T). Permuting
     the devices in the observation therefore permutes the scores (equivariance):
     "schedule the oldest" is one function of a device's features, not K outputs.
     Returns pre-activations ``[*, M, A_U]`` in the SPEC §9 layout.
     """
 
     def __init__(self, env_cfg: EnvConfig, *, hidden: tuple[int, ...],
-                 activation: type[nn.Module], embed: int = 16, head_hidden: int = 32,
+                 activation: type[nn.Module], head_hidden: int = 32,
                  layernorm: bool = False, device: torch.device | str | None = None) -> None:
         super().__init__()
         self.k = env_cfg.num_devices
         self.m = env_cfg.num_uavs
         self.n_rest = env_cfg.uav_action_dim - self.k
-        self.embed = embed
-        self.trunk = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=self.n_rest + embed,
+        self.trunk = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=self.n_rest,
                                 n_agents=self.m, hidden=hidden, activation=activation,
                                 layernorm=layernorm, device=device)
-        n_feat = 8 + embed
+        n_feat = 8 + 8 + (env_cfg.uav_obs_dim - 8 * self.k)
         self.head_in = PerAgentLinear(self.m, n_feat, head_hidden, device=device)
         self.head_act = activation()
         self.head_out = PerAgentLinear(self.m, head_hidden, 1, device=device)
@@ -175,11 +176,13 @@ class SharedScoreUavNet(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         from uavmec.env.observations import uav_device_features
 
-        out = self.trunk(obs)                                    # [*, M, n_rest + E]
-        rest, h = out[..., :self.n_rest], out[..., self.n_rest:]
+        rest = self.trunk(obs)                                   # [*, M, A_U − K]
         feats = uav_device_features(obs, self.k)                 # [*, M, K, 8]
-        h = h.unsqueeze(-2).expand(*feats.shape[:-1], self.embed)
-        scores = self.head_out(self.head_act(self.head_in(torch.cat([feats, h], -1))))
+        # context shared by all devices, invariant to their order: the mean device
+        # features and the UAV's own (non-device) entries
+        ctx = torch.cat([feats.mean(-2), obs[..., 8 * self.k:]], -1)
+        ctx = ctx.unsqueeze(-2).expand(*feats.shape[:-1], ctx.shape[-1])
+        scores = self.head_out(self.head_act(self.head_in(torch.cat([feats, ctx], -1))))
         scores = scores.squeeze(-1)                              # [*, M, K]
         return torch.cat([rest[..., :2], scores, rest[..., 2:]], dim=-1)
 
@@ -199,8 +202,10 @@ class ActionHead(nn.Module):
         self.body = body
         self.residual = residual
         self.scale = float(scale)
+        # a constant, deliberately not a buffer: functional params and federation see
+        # only what is learned
+        self.mask = mask if mask is not None else torch.ones(1)
         if residual:
-            self.register_buffer("mask", mask if mask is not None else torch.ones(1))
             with torch.no_grad():
                 for p in _last_layers(body):
                     p.zero_()
@@ -209,7 +214,8 @@ class ActionHead(nn.Module):
         u = self.body(obs)
         if not self.residual:
             return torch.tanh(u)
-        return (prior + self.scale * self.mask * torch.tanh(u)).clamp(-1.0, 1.0)
+        mask = self.mask.to(u.device, u.dtype)
+        return (prior + self.scale * mask * torch.tanh(u)).clamp(-1.0, 1.0)
 
 
 def _mlp_last_layer(mlp: MultiAgentMLP) -> list[torch.Tensor]:

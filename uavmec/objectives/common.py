@@ -136,9 +136,10 @@ class TwoGroupLoss(LossModule):
         self.gamma = float(gamma)
         self.reward_centering = bool(reward_centering)
         self.centering_rate = float(centering_rate)
-        # running mean reward per group (r̄), updated from every critic batch; NaN = unset
-        self.register_buffer("reward_mean_uav", torch.tensor(float("nan")))
-        self.register_buffer("reward_mean_bs", torch.tensor(float("nan")))
+        # running mean reward per group (r̄), updated from every critic batch, and whether set
+        for group in ("uav", "bs"):
+            self.register_buffer(f"reward_mean_{group}", torch.tensor(0.0))
+            self.register_buffer(f"reward_mean_{group}_set", torch.tensor(False))
         self._critic_names = ()
         # Kept out of the module tree: the actors' parameters are registered once,
         # as ``uav_actor_params`` / ``bs_actor_params`` (the same tensors).
@@ -249,13 +250,14 @@ class TwoGroupLoss(LossModule):
             _unsqueeze_to(tensordict.get("steps_to_next_obs", torch.ones_like(gk[..., 0]))
                           .reshape(gk.shape[0], 1).to(reward.dtype), reward.ndim)
         buf = getattr(self, f"reward_mean_{group}")
+        is_set = getattr(self, f"reward_mean_{group}_set")
         if update:
             with torch.no_grad():
                 batch_mean = (reward / horizon).mean()
-                new = batch_mean if torch.isnan(buf) else buf + self.centering_rate * (batch_mean - buf)
-                buf.copy_(new)
-        mean = torch.nan_to_num(buf, nan=0.0)
-        return reward - mean * horizon
+                rate = torch.where(is_set, torch.tensor(self.centering_rate), torch.tensor(1.0))
+                buf.add_(rate.to(buf) * (batch_mean - buf))
+                is_set.fill_(True)
+        return reward - buf * horizon
 
     def batch_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
         """Replayed ``(uav [N,M,A_U], bs [N,1,A_B])`` actions, detached."""

@@ -1,0 +1,227 @@
+"""SPEC §10b learning options: n-step targets, reward centring, the greedy prior,
+``algo.learn``, the shared score head, target updates per critic step, warm-up."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictSequential
+
+import uavmec
+from uavmec.env.config import EnvConfig
+from uavmec.env.observations import uav_device_features
+from uavmec.models import NetworkConfig
+from uavmec.models.actors import action_part_masks, make_actors
+from uavmec.objectives import fake_batch
+from uavmec.policies import make_heuristic
+from uavmec.policies.prior import with_prior
+from uavmec.training.learner import make_learner
+from uavmec.training.loop import Profile, _to_replay, make_multistep, resolve_learning
+
+CFG = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
+NET = NetworkConfig(actor_hidden=(16, 16), local_critic_hidden=(16,), global_critic_hidden=(16,))
+
+
+# ------------------------------------------------------------------ n-step returns
+def _trajectory_batch(rewards_bs: list[float], truncated_at: set[int]) -> TensorDict:
+    """One env, T steps: BS reward r_t given, UAV rewards 10·r_t; ``obs_t = t`` as a marker."""
+    t_len, m = len(rewards_bs), CFG.num_uavs
+    r = torch.tensor(rewards_bs).reshape(1, t_len, 1, 1)
+    trunc = torch.zeros(1, t_len, 1, dtype=torch.bool)
+    for t in truncated_at:
+        trunc[0, t] = True
+    term = torch.zeros_like(trunc)
+    marker = torch.arange(t_len, dtype=torch.float32).reshape(1, t_len, 1, 1)
+    data = {
+        ("uav", "observation"): marker.expand(1, t_len, m, 1).clone(),
+        ("next", "uav", "observation"): (marker + 1).expand(1, t_len, m, 1).clone(),
+        ("bs", "observation"): marker.clone(), ("next", "bs", "observation"): marker + 1,
+        ("next", "bs", "reward"): r, ("next", "uav", "reward"): 10 * r.expand(1, t_len, m, 1),
+        ("next", "done"): trunc, ("next", "truncated"): trunc.clone(),
+        ("next", "terminated"): term,
+    }
+    for g, n in (("uav", m), ("bs", 1)):
+        for key, v in (("done", trunc), ("truncated", trunc), ("terminated", term)):
+            data[("next", g, key)] = v.unsqueeze(-2).expand(1, t_len, n, 1).clone()
+    return TensorDict(data, batch_size=[1, t_len])
+
+
+def test_n_step_targets_by_hand_with_truncation_and_reset() -> None:
+    """n = 3, γ = 0.5; the episode is truncated at t = 3 and a new one starts at t = 4."""
+    learner = make_learner("maddpg", CFG, net=NET, seed=0, n_step=3, gamma=0.5)
+    ms = make_multistep(learner)
+    r = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0]
+    first = _to_replay(_trajectory_batch(r, {3}), ms)
+    # the last n = 3 frames are held back until the next batch (their n-step future is unknown)
+    assert first.shape == (5,)
+    # the next batch continues the second episode (t = 8.. of the env's clock)
+    second = _to_replay(_trajectory_batch([256.0] * 8, set()), ms)
+    assert second.shape == (8,)
+    g = 0.5
+    expected = {
+        0: (1 + g * 2 + g**2 * 4, 3, 3.0),      # r0 + γ r1 + γ² r2, bootstrap on obs 3
+        1: (2 + g * 4 + g**2 * 8, 3, 4.0),      # ends exactly at the truncation step
+        2: (4 + g * 8, 2, 4.0),                 # truncation inside the n steps: stops there
+        3: (8.0, 1, 4.0),                       # the truncated step itself: one reward
+        4: (16 + g * 32 + g**2 * 64, 3, 7.0),   # after the reset: a fresh sum
+    }
+    for t, (ret, k, next_obs) in expected.items():
+        assert float(first["next", "bs", "reward"][t].squeeze()) == pytest.approx(ret)
+        assert torch.allclose(first["next", "uav", "reward"][t], torch.tensor(10 * ret))
+        assert int(first["steps_to_next_obs"][t]) == k
+        assert float(first["next", "bs", "observation"][t].squeeze()) == next_obs
+        # done flags stay those of step t (truncation is not termination: bootstrap)
+        assert bool(first["next", "truncated"][t]) == (t == 3)
+    # the held-back frames t = 5, 6, 7 of the first batch come out first, summing into batch 2
+    assert float(second["next", "bs", "reward"][0].squeeze()) == pytest.approx(32 + g * 64 + g**2 * 128)
+    assert float(second["next", "bs", "reward"][2].squeeze()) == pytest.approx(128 + g * 256 + g**2 * 256)
+
+
+def test_n_step_loss_bootstraps_with_gamma_to_the_k() -> None:
+    """y = R + γ^k·Q'(s_{t+k}); with k = 1 and R = r it is the TD(0) target."""
+    learner = make_learner("maddpg", CFG, net=NET, seed=0, gamma=0.9)
+    loss = learner.loss
+    batch = fake_batch(CFG, 6, generator=torch.Generator().manual_seed(0))
+    td0 = loss.target_values(batch.clone())
+    batch["steps_to_next_obs"] = torch.tensor([1, 2, 3, 1, 2, 3])
+    nstep = loss.target_values(batch)
+    with torch.no_grad():
+        q_next = (td0["bs"] - batch["next", "bs", "reward"]) / 0.9          # Q'(s', μ'(o'))
+    gk = torch.tensor([0.9, 0.81, 0.729, 0.9, 0.81, 0.729]).reshape(6, 1, 1)
+    torch.testing.assert_close(nstep["bs"], batch["next", "bs", "reward"] + gk * q_next)
+
+
+def test_reward_centring_shifts_targets_by_the_running_mean() -> None:
+    learner = make_learner("frl", CFG, net=NET, seed=0, gamma=0.5, reward_centering=True)
+    loss = learner.loss
+    batch = fake_batch(CFG, 8, generator=torch.Generator().manual_seed(1))
+    batch["next", "bs", "reward"] = torch.full((8, 1, 1), -3.0)
+    batch["steps_to_next_obs"] = torch.tensor([1, 2] * 4)
+    # R is an n-step sum: a constant per-step reward -3 sums to -3·(1 − γ^k)/(1 − γ)
+    horizon = torch.tensor([1.0, 1.5] * 4).reshape(8, 1, 1)
+    batch["next", "bs", "reward"] = -3.0 * horizon
+    centred = loss.centred_reward(batch, "bs", update=True)
+    assert float(loss.reward_mean_bs) == pytest.approx(-3.0)       # first batch sets r̄
+    torch.testing.assert_close(centred, torch.zeros(8, 1, 1))
+    # later batches move r̄ by the EMA rate only
+    batch["next", "bs", "reward"] = -1.0 * horizon
+    loss.centred_reward(batch, "bs", update=True)
+    assert float(loss.reward_mean_bs) == pytest.approx(-3.0 + loss.centering_rate * 2.0)
+
+
+# ------------------------------------------------------------------ the greedy prior
+@pytest.mark.parametrize("algo", ["frl", "maddpg"])
+@pytest.mark.parametrize("score_head", ["mlp", "shared"])
+def test_fresh_residual_policy_is_exactly_greedy(algo: str, score_head: str) -> None:
+    cfg = EnvConfig()
+    learner = make_learner(algo, cfg, net=NET, seed=3, prior="greedy", score_head=score_head)
+    with torch.no_grad():
+        env = with_prior(uavmec.make_env(batch_size=(4,), seed=11), "greedy")
+        ours = env.rollout(cfg.episode_slots, learner.policy, break_when_any_done=False)
+        ref_env = uavmec.make_env(batch_size=(4,), seed=11)
+        ref = ref_env.rollout(cfg.episode_slots, make_heuristic("greedy", cfg),
+                              break_when_any_done=False)
+    for key in (("uav", "action"), ("bs", "action"), ("next", "info", "aoi_bs"),
+                ("next", "info", "aoi_uav"), ("next", "info", "uav_pos")):
+        assert torch.equal(ours[key], ref[key]), key
+    assert torch.equal(ours["uav", "prior_action"], ref["uav", "action"])
+
+
+def test_learn_move_only_moves_and_gradient_reaches_only_move_outputs() -> None:
+    learner = make_learner("frl", CFG, net=NET, seed=0, prior="greedy", learn=["move"],
+                           prior_scale=1.0)
+    loss = learner.loss
+    env = with_prior(uavmec.make_env(batch_size=(6,), seed=2, num_uavs=3, num_devices=4,
+                                     hop2_subcarriers=2), "greedy")
+    td = env.reset()
+    # give the residual body non-zero output weights so that it acts
+    with torch.no_grad():
+        for p in loss.uav_actor_params.values(True, True):
+            p.add_(0.3 * torch.randn_like(p))
+    uav_pi, bs_pi = loss.online_actions(td)
+    prior_u, prior_b = td["uav", "prior_action"], td["bs", "prior_action"]
+    uav_mask, _ = action_part_masks(CFG, ["move"])
+    assert uav_mask.tolist() == [1, 1] + [0] * (CFG.uav_action_dim - 2)
+    torch.testing.assert_close(uav_pi[..., 2:], prior_u[..., 2:], rtol=0, atol=0)
+    torch.testing.assert_close(bs_pi, prior_b, rtol=0, atol=0)
+    assert not torch.equal(uav_pi[..., :2], prior_u[..., :2])
+    # ∂a/∂θ: only the move entries carry gradient
+    for part, expect_grad in ((uav_pi[..., :2], True), (uav_pi[..., 2:], False), (bs_pi, False)):
+        loss.zero_grad(set_to_none=True)
+        if part.requires_grad:
+            part.sum().backward(retain_graph=True)
+        grads = [p.grad for p in loss.actor_parameters() if p.grad is not None]
+        has = any(bool(g.abs().sum() > 0) for g in grads)
+        assert has == expect_grad
+
+
+def test_learn_needs_a_prior_and_names_valid_parts() -> None:
+    with pytest.raises(ValueError, match="prior"):
+        make_learner("frl", CFG, net=NET, learn=["move"])
+    with pytest.raises(ValueError, match="unknown part 'speed'"):
+        make_learner("frl", CFG, net=NET, prior="greedy", learn=["speed"])
+    with pytest.raises(ValueError, match="unknown prior"):
+        with_prior(uavmec.make_env(), "oracle")
+
+
+# ------------------------------------------------------------------ shared score head
+def test_shared_score_head_is_permutation_equivariant() -> None:
+    cfg = EnvConfig(num_uavs=2, num_devices=6, hop2_subcarriers=2)
+    uav_actor, _ = make_actors(cfg, net=NET, score_head="shared")
+    env = uavmec.make_env(batch_size=(3,), seed=5, num_uavs=2, num_devices=6, hop2_subcarriers=2)
+    obs = env.reset()["uav", "observation"]
+    perm = torch.tensor([3, 0, 5, 1, 4, 2])
+    k = cfg.num_devices
+    # permute the devices inside the observation (every per-device block, xy pairs together)
+    blocks = [obs[..., i * k:(i + 1) * k][..., perm] for i in (0, 1)]
+    rel = obs[..., 2 * k:4 * k].unflatten(-1, (k, 2))[..., perm, :].flatten(-2)
+    more = [obs[..., (4 + i) * k:(5 + i) * k][..., perm] for i in range(4)]
+    obs_p = torch.cat([*blocks, rel, *more, obs[..., 8 * k:]], -1)
+    feats, feats_p = uav_device_features(obs, k), uav_device_features(obs_p, k)
+    torch.testing.assert_close(feats_p, feats[..., perm, :])
+
+    def act(o: torch.Tensor) -> torch.Tensor:
+        return uav_actor(TensorDict({("uav", "observation"): o}, batch_size=[3]))["uav", "action"]
+
+    a, a_p = act(obs), act(obs_p)
+    torch.testing.assert_close(a_p[..., 2:2 + k], a[..., 2:2 + k][..., perm])
+
+
+# ------------------------------------------------------------------ schedule options
+def _td_equal(a, b) -> bool:
+    return all(torch.equal(x, y) for x, y in zip(a.values(True, True), b.values(True, True)))
+
+
+def test_target_update_per_critic_step_and_critic_warmup() -> None:
+    batch = fake_batch(CFG, 16, generator=torch.Generator().manual_seed(0))
+    learner = make_learner("frl", CFG, net=NET, seed=0, target_update="critic", critic_warmup=3,
+                           tau=0.5, federation_every=None)
+    loss = learner.loss
+    before = loss.target_global_critic_params.detach().clone()
+    logs = [learner.update(batch.clone()) for _ in range(6)]
+    # no actor step during the first 3 critic steps, then every d = 2
+    assert [int(x["actor_updated"]) for x in logs] == [0, 0, 0, 1, 0, 1]
+    assert learner.actor_updates == 2
+    assert not _td_equal(before, loss.target_global_critic_params)
+    for mode, moved in (("critic", True), ("actor", False)):
+        other = make_learner("frl", CFG, net=NET, seed=0, target_update=mode, tau=0.5)
+        t0 = other.loss.target_global_critic_params.detach().clone()
+        other.update(batch.clone())                  # one critic step, no actor step (d = 2)
+        assert (not _td_equal(t0, other.loss.target_global_critic_params)) == moved
+
+
+def test_profile_learning_fills_null_algo_keys_only() -> None:
+    profile = Profile.from_dict({
+        "name": "x", "net": {}, "num_envs": 1, "steps_per_iter": 1, "iterations": 1,
+        "warmup_iters": 0, "updates_per_iter": 1, "batch_size": 1, "buffer_size": 1, "tau": 0.1,
+        "noise": {"sigma_init": 0.1, "sigma_end": 0.0}, "eval_every": 1, "eval_episodes": 1,
+        "checkpoint_every": 1, "learning": {"n_step": 5, "gamma": 0.95}})
+    algo = resolve_learning({"name": "frl", "n_step": None, "gamma": 0.9, "prior": None},
+                            profile)
+    assert algo == {"name": "frl", "n_step": 5, "gamma": 0.9}
+    with pytest.raises(Exception, match="profile.learning.nstep"):
+        Profile.from_dict({**profile.__dict__, "learning": {"nstep": 3}})
+    assert math.isfinite(profile.tau)
