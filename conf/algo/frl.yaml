@@ -20,6 +20,7 @@ critic_layernorm: null    # LayerNorm after every hidden layer of every critic
 target_update: null       # actor (soft-update targets after each actor step) | critic (after each critic step)
 critic_warmup: null       # critic updates before the first actor update
 score_head: null          # mlp (K score outputs) | shared (one per-device head, permutation-equivariant)
+move_head: null           # mlp | attend (with score_head=shared: move toward a learned soft choice of devices)
 prior: null               # none | greedy | static: residual policy on that heuristic
 prior_scale: null         # β: the residual's range, a = clip(a_prior + β·tanh(f(o)), ±1)
 learn: null               # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)

@@ -151,12 +151,21 @@ class SharedScoreUavNet(nn.Module):
     UAV's own position, velocity, the UAV positions and t/T). Permuting
     the devices in the observation therefore permutes the scores (equivariance):
     "schedule the oldest" is one function of a device's features, not K outputs.
+
+    With ``attend_move`` the move also gets a permutation-invariant part: a second
+    per-device head gives logits ``ℓ_{m,k}``, and the move pre-activation is the
+    trunk's plus ``κ_m·v/√(|v|² + (D/W)²)`` with ``v = Σ_k softmax(ℓ)_k·(x̂_k − x_m)/W``:
+    a step toward a soft choice of devices ("fly toward the device that matters
+    most" is then a function of one device's features), of unit length beyond one
+    step D and proportional within it. κ_m is learned per UAV (initially 1.5:
+    tanh(1.5) ≈ 0.9 of a full step, away from saturation).
     Returns pre-activations ``[*, M, A_U]`` in the SPEC §9 layout.
     """
 
     def __init__(self, env_cfg: EnvConfig, *, hidden: tuple[int, ...],
                  activation: type[nn.Module], head_hidden: int = 32,
-                 layernorm: bool = False, device: torch.device | str | None = None) -> None:
+                 layernorm: bool = False, attend_move: bool = False,
+                 device: torch.device | str | None = None) -> None:
         super().__init__()
         self.k = env_cfg.num_devices
         self.m = env_cfg.num_uavs
@@ -168,10 +177,19 @@ class SharedScoreUavNet(nn.Module):
         self.head_in = PerAgentLinear(self.m, n_feat, head_hidden, device=device)
         self.head_act = activation()
         self.head_out = PerAgentLinear(self.m, head_hidden, 1, device=device)
+        self.attend_move = attend_move
+        if attend_move:
+            self.move_in = PerAgentLinear(self.m, n_feat, head_hidden, device=device)
+            self.move_out = PerAgentLinear(self.m, head_hidden, 1, device=device)
+            self.move_gain = nn.Parameter(torch.full((self.m, 1), 1.5, device=device))
+            self.step_frac = env_cfg.max_step_m / env_cfg.area_m
 
     def last_layers(self) -> list[torch.Tensor]:
         """Parameters of the output layers (zeroed for a residual policy)."""
-        return [*_mlp_last_layer(self.trunk), self.head_out.weight, self.head_out.bias]
+        out = [*_mlp_last_layer(self.trunk), self.head_out.weight, self.head_out.bias]
+        if self.attend_move:
+            out += [self.move_gain]
+        return out
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         from uavmec.env.observations import uav_device_features
@@ -182,9 +200,17 @@ class SharedScoreUavNet(nn.Module):
         # features and the UAV's own (non-device) entries
         ctx = torch.cat([feats.mean(-2), obs[..., 8 * self.k:]], -1)
         ctx = ctx.unsqueeze(-2).expand(*feats.shape[:-1], ctx.shape[-1])
-        scores = self.head_out(self.head_act(self.head_in(torch.cat([feats, ctx], -1))))
-        scores = scores.squeeze(-1)                              # [*, M, K]
-        return torch.cat([rest[..., :2], scores, rest[..., 2:]], dim=-1)
+        x = torch.cat([feats, ctx], -1)
+        scores = self.head_out(self.head_act(self.head_in(x))).squeeze(-1)   # [*, M, K]
+        move = rest[..., :2]
+        if self.attend_move:
+            weights = torch.softmax(self.move_out(self.head_act(self.move_in(x))).squeeze(-1), -1)
+            toward = (weights.unsqueeze(-1) * feats[..., 2:4]).sum(-2)          # [*, M, 2]
+            # a direction of length ≤ 1, ∝ distance within one step D (soft-normalised)
+            direction = toward * torch.rsqrt(toward.pow(2).sum(-1, keepdim=True)
+                                             + self.step_frac ** 2)
+            move = move + self.move_gain * direction
+        return torch.cat([move, scores, rest[..., 2:]], dim=-1)
 
 
 class ActionHead(nn.Module):
@@ -246,13 +272,15 @@ def _multi_mlp(*, n_in: int, n_out: int, n_agents: int, hidden: tuple[int, ...],
 
 def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
                    device: torch.device | str | None = None, score_head: str = "mlp",
-                   prior: str = "none", prior_scale: float = 0.5,
+                   move_head: str = "mlp", prior: str = "none", prior_scale: float = 0.5,
                    mask: torch.Tensor | None = None) -> TensorDictModule:
     """μ_m(o_m) for all M UAVs: ``("uav","observation") [*,M,O_U] -> ("uav","action") [*,M,A_U]``.
 
     Args:
         score_head: ``"mlp"`` (K score outputs of the MLP) or ``"shared"``
             (:class:`SharedScoreUavNet`).
+        move_head: ``"mlp"`` or ``"attend"`` (with ``score_head="shared"``: the move
+            attends over devices, see :class:`SharedScoreUavNet`).
         prior: ``"none"`` or a prior name; with a prior the module also reads
             ``("uav","prior_action")`` and is residual on it (:class:`ActionHead`).
 
@@ -262,13 +290,18 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
         >>> actor.out_keys
         [('uav', 'action')]
     """
+    if move_head not in ("mlp", "attend"):
+        raise ValueError(f"move_head must be mlp or attend, got {move_head!r}")
+    if move_head == "attend" and score_head != "shared":
+        raise ValueError("move_head=attend needs score_head=shared (both are per-device heads)")
     if score_head == "mlp":
         body: nn.Module = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=env_cfg.uav_action_dim,
                                      n_agents=env_cfg.num_uavs, hidden=net.actor_hidden,
                                      activation=net.activation_class, device=device)
     elif score_head == "shared":
         body = SharedScoreUavNet(env_cfg, hidden=net.actor_hidden,
-                                 activation=net.activation_class, device=device)
+                                 activation=net.activation_class,
+                                 attend_move=move_head == "attend", device=device)
     else:
         raise ValueError(f"score_head must be mlp or shared, got {score_head!r}")
     residual = prior != "none"
@@ -304,7 +337,7 @@ def make_joint_policy(uav_actor: TensorDictModule, bs_actor: TensorDictModule) -
 
 def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
                 device: torch.device | str | None = None, score_head: str = "mlp",
-                prior: str = "none", prior_scale: float = 0.5,
+                move_head: str = "mlp", prior: str = "none", prior_scale: float = 0.5,
                 learn: tuple[str, ...] | list[str] | str = "all"
                 ) -> tuple[TensorDictModule, TensorDictModule]:
     """``(uav_actor, bs_actor)`` freshly initialised (options: see :func:`make_uav_actor`)."""
@@ -313,6 +346,6 @@ def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
                          "set algo.prior=greedy or leave algo.learn=all")
     uav_mask, bs_mask = action_part_masks(env_cfg, learn)
     return (make_uav_actor(env_cfg, net=net, device=device, score_head=score_head,
-                           prior=prior, prior_scale=prior_scale, mask=uav_mask),
+                           move_head=move_head, prior=prior, prior_scale=prior_scale, mask=uav_mask),
             make_bs_actor(env_cfg, net=net, device=device, prior=prior,
                           prior_scale=prior_scale, mask=bs_mask))
