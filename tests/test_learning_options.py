@@ -225,3 +225,41 @@ def test_profile_learning_fills_null_algo_keys_only() -> None:
     with pytest.raises(Exception, match="profile.learning.nstep"):
         Profile.from_dict({**profile.__dict__, "learning": {"nstep": 3}})
     assert math.isfinite(profile.tau)
+
+
+# ------------------------------------------------------------------ critic move features
+def test_move_features_follow_the_geometry_by_hand() -> None:
+    """One UAV at (100, 100) moving +x by a full step D = 2 m; a device at (150, 100)."""
+    from uavmec.models.move_features import global_move_features, local_move_features
+
+    cfg = EnvConfig(num_uavs=1, num_devices=1, hop2_subcarriers=1, noma_users=1)
+    env = uavmec.make_env(num_uavs=1, num_devices=1, hop2_subcarriers=1, noma_users=1,
+                          layout={"devices": [[150.0, 100.0]], "uavs": [[100.0, 100.0]]})
+    td = env.reset()
+    action = torch.zeros(cfg.uav_action_dim)
+    action[0] = 3.0                     # longer than 1: rescaled to one step D
+    joint = torch.cat([action, torch.zeros(cfg.bs_action_dim)])
+    g = global_move_features(cfg, td["state"], joint)
+    # distance after the move: 48 m = 0.24 area units; soft coverage σ((60 − 48)/4)
+    assert float(g[0]) == pytest.approx(48.0 / 200.0, abs=1e-6)
+    assert float(g[1]) == pytest.approx(torch.sigmoid(torch.tensor(3.0)).item(), abs=1e-6)
+    loc = local_move_features(cfg, td["uav", "observation"][0], action)
+    assert float(loc[0]) == pytest.approx(48.0 / 200.0, abs=1e-6)
+    # the gradient of the distance w.r.t. the move points away from the device
+    a = torch.tensor([0.5, 0.0], requires_grad=True)
+    full = torch.cat([a, action[2:], torch.zeros(cfg.bs_action_dim)])
+    global_move_features(cfg, td["state"], full)[0].backward()
+    assert a.grad[0] < 0 and abs(float(a.grad[1])) < 1e-6
+
+
+@pytest.mark.parametrize("algo", ["frl", "maddpg"])
+def test_move_feature_critics_train_and_pass_gradient_to_moves(algo: str) -> None:
+    learner = make_learner(algo, CFG, net=NET, seed=0, critic_move_features=True, policy_delay=1)
+    batch = fake_batch(CFG, 8, generator=torch.Generator().manual_seed(0))
+    logs = [learner.update(batch.clone()) for _ in range(2)]
+    assert all(math.isfinite(v) for log in logs for v in log.values())
+    loss = learner.loss
+    loss.zero_grad(set_to_none=True)
+    loss.actor_loss(batch)["loss_actor"].backward()
+    grads = [p.grad for p in loss.uav_actor_params.values(True, True) if p.grad is not None]
+    assert grads and any(bool(g.abs().sum() > 0) for g in grads)

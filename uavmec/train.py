@@ -8,6 +8,8 @@ prints as its last line one JSON object with ``algo``, ``aoi_uav``, ``aoi_bs``,
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
@@ -68,6 +70,9 @@ def main(cfg: DictConfig) -> dict:
         "eval_seed": out["eval_seed"], "eval_episodes": profile.eval_episodes,
     }
     write_metrics(cfg.run_dir, metrics)
+    from uavmec.plotting.learning_curves import plot_learning_curve
+
+    plot_learning_curve(metrics, Path(cfg.run_dir) / "learning_curve.png", x="wall_s")
     print(f"\nevaluation on {profile.eval_episodes} episodes (seed {out['eval_seed']}), "
           f"mean AoI in slots:")
     print(f"  {'policy':<10}{'UAV tier':>10}{'BS tier':>10}")

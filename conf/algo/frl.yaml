@@ -17,6 +17,7 @@ action_reg: null         # λ·mean(atanh(a)²) added to the actor loss (Lowe et
 n_step: null              # n-step returns (TorchRL MultiStepTransform); 1 = TD(0)
 reward_centering: null    # subtract a running mean reward from the TD targets
 critic_layernorm: null    # LayerNorm after every hidden layer of every critic
+critic_move_features: null  # critics also see distances/coverage after this slot's move (differentiable in the move)
 target_update: null       # actor (soft-update targets after each actor step) | critic (after each critic step)
 critic_warmup: null       # critic updates before the first actor update
 score_head: null          # mlp (K score outputs) | shared (one per-device head, permutation-equivariant)

@@ -173,3 +173,15 @@ def global_state(cfg: EnvConfig, s: EnvState, aoi_uav: Tensor, aoi_bs: Tensor,
         bs_obs[..., 0, k:],
     ]
     return torch.cat(parts, dim=-1)
+
+
+def state_positions(cfg: EnvConfig, state: Tensor) -> tuple[Tensor, Tensor]:
+    """``(device_xy [*, K, 2], uav_xy [*, M, 2])`` from a global state, in area units (÷ W).
+
+    The inverse of those two blocks of :func:`global_state`'s layout.
+    """
+    m, k = cfg.num_uavs, cfg.num_devices
+    dev = state[..., 2 * k:4 * k].unflatten(-1, (k, 2))
+    start = 9 * k + m * k
+    uav = state[..., start:start + 2 * m].unflatten(-1, (m, 2))
+    return dev, uav
