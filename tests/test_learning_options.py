@@ -263,3 +263,33 @@ def test_move_feature_critics_train_and_pass_gradient_to_moves(algo: str) -> Non
     loss.actor_loss(batch)["loss_actor"].backward()
     grads = [p.grad for p in loss.uav_actor_params.values(True, True) if p.grad is not None]
     assert grads and any(bool(g.abs().sum() > 0) for g in grads)
+
+
+def test_afterstate_matches_the_next_observation_and_state() -> None:
+    """Without collisions or clipping, the afterstate's geometry is the next slot's."""
+    from uavmec.models.move_features import global_afterstate, local_afterstate, state_positions
+
+    cfg = EnvConfig(num_uavs=2, num_devices=3, hop2_subcarriers=2)
+    env = uavmec.make_env(num_uavs=2, num_devices=3, hop2_subcarriers=2,
+                          layout={"devices": [[50.0, 50.0], [120.0, 60.0], [150.0, 150.0]],
+                                  "uavs": [[60.0, 70.0], [140.0, 120.0]]})
+    td = env.reset()
+    action = torch.zeros(2, cfg.uav_action_dim)
+    action[0, :2] = torch.tensor([0.6, -0.8])
+    action[1, :2] = torch.tensor([-1.0, 0.3])
+    td["uav", "action"] = action
+    td["bs", "action"] = torch.zeros(1, cfg.bs_action_dim)
+    nxt = env.step(td)["next"]
+    joint = torch.cat([action.flatten(), td["bs", "action"].flatten()])
+    after, joint0 = global_afterstate(cfg, td["state"], joint)
+    _, uav_after = state_positions(cfg, after)
+    _, uav_next = state_positions(cfg, nxt["state"])
+    torch.testing.assert_close(uav_after, uav_next, atol=1e-6, rtol=0)
+    assert float(joint0[:2].abs().sum()) == 0 and torch.equal(joint0[2:9], joint[2:9])
+    obs_after, a0 = local_afterstate(cfg, td["uav", "observation"], action)
+    obs_next = nxt["uav", "observation"]
+    k = cfg.num_devices
+    for lo, hi in ((k, 2 * k), (2 * k, 4 * k), (8 * k, 8 * k + 4)):   # rates, offsets, pos, vel
+        torch.testing.assert_close(obs_after[..., lo:hi], obs_next[..., lo:hi], atol=1e-5, rtol=0)
+    assert torch.equal(obs_after[..., 7 * k:8 * k].round(), obs_next[..., 7 * k:8 * k])
+    assert float(a0[..., :2].abs().sum()) == 0

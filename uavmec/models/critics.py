@@ -61,7 +61,8 @@ def _multi_mlp(*, n_in: int, n_agents: int, hidden: tuple[int, ...], net: Networ
 
 def make_central_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
                         device: torch.device | str | None = None,
-                        layernorm: bool = False, move_features: bool = False) -> TensorDictModule:
+                        layernorm: bool = False, move_features: bool = False,
+                        afterstate: bool = False) -> TensorDictModule:
     """MADDPG ``Q_i(s, a_1..a_N)`` for every agent of ``group`` (hidden: ``global_critic_hidden``).
 
     ``move_features``: the critic also sees :func:`~uavmec.models.move_features.global_move_features`.
@@ -71,15 +72,17 @@ def make_central_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
     module = _multi_mlp(n_in=env_cfg.state_dim + joint_action_dim(env_cfg) + extra,
                         n_agents=n_agents, hidden=net.global_critic_hidden, net=net,
                         device=device, layernorm=layernorm)
-    if move_features:
-        module = WithMoveFeatures(module, env_cfg, "global")
+    if move_features or afterstate:
+        module = WithMoveFeatures(module, env_cfg, "global", features=move_features,
+                                  afterstate=afterstate)
     return TensorDictModule(module, in_keys=[(group, "critic_state"), (group, "joint_action")],
                             out_keys=[(group, "state_action_value")])
 
 
 def make_local_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
                       device: torch.device | str | None = None,
-                      layernorm: bool = False, move_features: bool = False) -> TensorDictModule:
+                      layernorm: bool = False, move_features: bool = False,
+                      afterstate: bool = False) -> TensorDictModule:
     """FRL ``Q_i(o_i, a_i)`` for every agent of ``group`` (hidden: ``local_critic_hidden``).
 
     ``move_features`` (UAV group only; the BS does not move): the critic also sees
@@ -87,25 +90,29 @@ def make_local_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
     """
     n_agents, obs_dim, act_dim = _group_sizes(env_cfg)[group]
     move_features = move_features and group == "uav"
+    afterstate = afterstate and group == "uav"
     extra = local_feature_dim(env_cfg) if move_features else 0
     module = _multi_mlp(n_in=obs_dim + act_dim + extra, n_agents=n_agents,
                         hidden=net.local_critic_hidden, net=net, device=device,
                         layernorm=layernorm)
-    if move_features:
-        module = WithMoveFeatures(module, env_cfg, "local")
+    if move_features or afterstate:
+        module = WithMoveFeatures(module, env_cfg, "local", features=move_features,
+                                  afterstate=afterstate)
     return TensorDictModule(module, in_keys=[(group, "observation"), (group, "action")],
                             out_keys=[(group, "local_value")])
 
 
 def make_global_critic(env_cfg: EnvConfig, *, net: NetworkConfig,
                        device: torch.device | str | None = None,
-                       layernorm: bool = False, move_features: bool = False) -> TensorDictModule:
+                       layernorm: bool = False, move_features: bool = False,
+                       afterstate: bool = False) -> TensorDictModule:
     """FRL ``Q^g(s, a_all)``, one network; call twice for twin critics."""
     extra = global_feature_dim(env_cfg) if move_features else 0
     module = MLP(in_features=env_cfg.state_dim + joint_action_dim(env_cfg) + extra, out_features=1,
                  depth=len(net.global_critic_hidden), num_cells=list(net.global_critic_hidden),
                  activation_class=net.activation_class, device=device,
                  **_norm(net.global_critic_hidden, layernorm))
-    if move_features:
-        module = WithMoveFeatures(module, env_cfg, "global")
+    if move_features or afterstate:
+        module = WithMoveFeatures(module, env_cfg, "global", features=move_features,
+                                  afterstate=afterstate)
     return TensorDictModule(module, in_keys=["state", "joint_action"], out_keys=["global_value"])

@@ -98,7 +98,7 @@ class FRLLoss(TwoGroupLoss):
                     use_local_critics: bool = True, twin_global: bool = True,
                     gamma: float = 0.99, policy_noise: float = 0.2, noise_clip: float = 0.5,
                     device: torch.device | str | None = None, critic_layernorm: bool = False,
-                    critic_move_features: bool = False,
+                    critic_move_features: bool = False, critic_afterstate: bool = False,
                     reward_centering: bool = False, **actor_options) -> "FRLLoss":
         """Build fresh networks sized for ``env_cfg`` (ablation flags included) and wrap them.
 
@@ -106,7 +106,8 @@ class FRLLoss(TwoGroupLoss):
         ``prior``, ``prior_scale``, ``learn``).
         """
         uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device, **actor_options)
-        ln = {"layernorm": critic_layernorm, "move_features": critic_move_features}
+        ln = {"layernorm": critic_layernorm, "move_features": critic_move_features,
+              "afterstate": critic_afterstate}
         globals_ = [make_global_critic(env_cfg, net=net, device=device, **ln)
                     for _ in range(2 if twin_global else 1)]
         local = {}

@@ -68,7 +68,7 @@ class MADDPGLoss(TwoGroupLoss):
     @classmethod
     def from_config(cls, env_cfg: EnvConfig, *, net: NetworkConfig, gamma: float = 0.99,
                     device: torch.device | str | None = None, critic_layernorm: bool = False,
-                    critic_move_features: bool = False,
+                    critic_move_features: bool = False, critic_afterstate: bool = False,
                     reward_centering: bool = False, **actor_options) -> "MADDPGLoss":
         """Build fresh networks sized for ``env_cfg`` and wrap them.
 
@@ -76,7 +76,8 @@ class MADDPGLoss(TwoGroupLoss):
         ``prior``, ``prior_scale``, ``learn``).
         """
         uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device, **actor_options)
-        ln = {"layernorm": critic_layernorm, "move_features": critic_move_features}
+        ln = {"layernorm": critic_layernorm, "move_features": critic_move_features,
+              "afterstate": critic_afterstate}
         return cls(uav_actor=uav_actor, bs_actor=bs_actor,
                    uav_critic=make_central_critic(env_cfg, "uav", net=net, device=device, **ln),
                    bs_critic=make_central_critic(env_cfg, "bs", net=net, device=device, **ln),

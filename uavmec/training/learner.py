@@ -201,7 +201,7 @@ _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
            "max_grad_norm": None, "device": None, "seed": None, "action_reg": 0.0,
            # SPEC §10b options, both algorithms (off = the paper's setting)
            "n_step": 1, "reward_centering": False, "critic_layernorm": False,
-           "critic_move_features": False,
+           "critic_move_features": False, "critic_afterstate": False,
            "target_update": "actor", "critic_warmup": 0, "score_head": "mlp", "move_head": "mlp",
            "prior": "none", "prior_scale": 0.5, "learn": "all",
            "prefill_greedy": 0, "prefill_random": 0}
@@ -248,6 +248,7 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
                      "prior_scale": float(hp["prior_scale"]), "learn": hp["learn"]}
     common = {"critic_layernorm": bool(hp["critic_layernorm"]),
               "critic_move_features": bool(hp["critic_move_features"]),
+              "critic_afterstate": bool(hp["critic_afterstate"]),
               "reward_centering": bool(hp["reward_centering"]), **actor_options}
     if isinstance(net, str):
         net = NetworkConfig.preset(net)
