@@ -293,3 +293,59 @@ def test_afterstate_matches_the_next_observation_and_state() -> None:
         torch.testing.assert_close(obs_after[..., lo:hi], obs_next[..., lo:hi], atol=1e-5, rtol=0)
     assert torch.equal(obs_after[..., 7 * k:8 * k].round(), obs_next[..., 7 * k:8 * k])
     assert float(a0[..., :2].abs().sum()) == 0
+
+
+# ------------------------------------------------------------------ device-decomposed critics
+def _permute_devices_state(cfg: EnvConfig, state: torch.Tensor, perm: torch.Tensor) -> torch.Tensor:
+    """The global state with devices reordered by ``perm`` (every per-device block)."""
+    k, m = cfg.num_devices, cfg.num_uavs
+    blocks = [state[..., :k][..., perm], state[..., k:2 * k][..., perm],
+              state[..., 2 * k:4 * k].unflatten(-1, (k, 2))[..., perm, :].flatten(-2),
+              state[..., 4 * k:8 * k].unflatten(-1, (4, k))[..., perm].flatten(-2),
+              state[..., 8 * k:9 * k][..., perm],
+              state[..., 9 * k:9 * k + m * k].unflatten(-1, (m, k))[..., perm].flatten(-2),
+              state[..., 9 * k + m * k:]]
+    return torch.cat(blocks, -1)
+
+
+@pytest.mark.parametrize("weighting", ["mean", "voronoi"])
+def test_device_critic_is_invariant_to_the_device_order(weighting: str) -> None:
+    from uavmec.models.device_critic import DeviceCritic
+
+    cfg = EnvConfig(num_uavs=3, num_devices=5, hop2_subcarriers=2)
+    env = uavmec.make_env(batch_size=(4,), seed=1, num_uavs=3, num_devices=5, hop2_subcarriers=2)
+    with torch.no_grad():
+        td = env.rollout(7, make_heuristic("random", cfg, seed=2))[:, -1]
+    critic = DeviceCritic(cfg, n_agents=3, hidden=(16, 16), activation=torch.nn.ReLU,
+                          weighting=weighting)
+    state = td["state"].unsqueeze(-2).expand(4, 3, -1)
+    joint = torch.cat([td["uav", "action"].flatten(-2), td["bs", "action"].flatten(-2)], -1)
+    joint = joint.unsqueeze(-2).expand(4, 3, -1)
+    perm = torch.tensor([2, 4, 0, 1, 3])
+    k, a_u = cfg.num_devices, cfg.uav_action_dim
+    uav = joint[..., :3 * a_u].unflatten(-1, (3, a_u)).clone()
+    uav[..., 2:2 + k] = uav[..., 2:2 + k][..., perm]
+    joint_p = torch.cat([uav.flatten(-2), joint[..., 3 * a_u:]], -1)
+    q = critic(state, joint)
+    q_p = critic(_permute_devices_state(cfg, state, perm), joint_p)
+    assert q.shape == (4, 3, 1)
+    torch.testing.assert_close(q_p, q, atol=1e-5, rtol=1e-5)
+    # and it depends on the moves (through the positions after the move)
+    moved = uav.clone()
+    moved[..., :2] = 1.0
+    joint_m = torch.cat([moved.flatten(-2), joint[..., 3 * a_u:]], -1)
+    assert not torch.allclose(critic(_permute_devices_state(cfg, state, perm), joint_m), q_p)
+
+
+@pytest.mark.parametrize("algo", ["frl", "maddpg"])
+def test_device_critics_train_and_pass_gradient_to_every_actor(algo: str) -> None:
+    learner = make_learner(algo, CFG, net=NET, seed=0, critic_arch="device", policy_delay=1)
+    batch = fake_batch(CFG, 8, generator=torch.Generator().manual_seed(0))
+    logs = [learner.update(batch.clone()) for _ in range(2)]
+    assert all(math.isfinite(v) for log in logs for v in log.values())
+    loss = learner.loss
+    loss.zero_grad(set_to_none=True)
+    loss.actor_loss(batch)["loss_actor"].backward()
+    for params in (loss.uav_actor_params, loss.bs_actor_params):
+        grads = [p.grad for p in params.values(True, True) if p.grad is not None]
+        assert grads and any(bool(g.abs().sum() > 0) for g in grads)

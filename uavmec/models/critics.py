@@ -26,6 +26,7 @@ from torchrl.modules import MLP, MultiAgentMLP
 
 from uavmec.env.config import EnvConfig
 from uavmec.models.actors import NetworkConfig
+from uavmec.models.device_critic import DeviceCritic, LocalDeviceCritic
 from uavmec.models.move_features import WithMoveFeatures, global_feature_dim, local_feature_dim
 
 GROUPS: tuple[str, str] = ("uav", "bs")
@@ -41,6 +42,11 @@ def _group_sizes(env_cfg: EnvConfig) -> dict[str, tuple[int, int, int]]:
     """``group -> (n_agents, obs_dim, action_dim)``."""
     return {"uav": (env_cfg.num_uavs, env_cfg.uav_obs_dim, env_cfg.uav_action_dim),
             "bs": (1, env_cfg.bs_obs_dim, env_cfg.bs_action_dim)}
+
+
+def _check_arch(arch: str) -> None:
+    if arch not in CRITIC_ARCHS:
+        raise ValueError(f"critic_arch must be one of {', '.join(CRITIC_ARCHS)}, got {arch!r}")
 
 
 def _norm(hidden: tuple[int, ...], layernorm: bool) -> dict:
@@ -59,15 +65,31 @@ def _multi_mlp(*, n_in: int, n_agents: int, hidden: tuple[int, ...], net: Networ
     )
 
 
+CRITIC_ARCHS: tuple[str, ...] = ("mlp", "device")
+"""``algo.critic_arch``: an MLP on the flat input, or decomposed over devices."""
+
+
+def _device_hidden(net: NetworkConfig) -> tuple[int, ...]:
+    """Hidden sizes of the per-device MLP: the global critic's, capped at 64 units."""
+    return tuple(min(h, 64) for h in net.global_critic_hidden)
+
+
 def make_central_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
                         device: torch.device | str | None = None,
                         layernorm: bool = False, move_features: bool = False,
-                        afterstate: bool = False) -> TensorDictModule:
+                        afterstate: bool = False, arch: str = "mlp") -> TensorDictModule:
     """MADDPG ``Q_i(s, a_1..a_N)`` for every agent of ``group`` (hidden: ``global_critic_hidden``).
 
     ``move_features``: the critic also sees :func:`~uavmec.models.move_features.global_move_features`.
     """
     n_agents = _group_sizes(env_cfg)[group][0]
+    keys = {"in_keys": [(group, "critic_state"), (group, "joint_action")],
+            "out_keys": [(group, "state_action_value")]}
+    if arch == "device":
+        weighting = "voronoi" if group == "uav" and env_cfg.uav_reward == "voronoi" else "mean"
+        return TensorDictModule(DeviceCritic(env_cfg, n_agents=n_agents, hidden=_device_hidden(net),
+                                             activation=net.activation_class, weighting=weighting,
+                                             device=device), **keys)
     extra = global_feature_dim(env_cfg) if move_features else 0
     module = _multi_mlp(n_in=env_cfg.state_dim + joint_action_dim(env_cfg) + extra,
                         n_agents=n_agents, hidden=net.global_critic_hidden, net=net,
@@ -82,13 +104,18 @@ def make_central_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
 def make_local_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
                       device: torch.device | str | None = None,
                       layernorm: bool = False, move_features: bool = False,
-                      afterstate: bool = False) -> TensorDictModule:
+                      afterstate: bool = False, arch: str = "mlp") -> TensorDictModule:
     """FRL ``Q_i(o_i, a_i)`` for every agent of ``group`` (hidden: ``local_critic_hidden``).
 
     ``move_features`` (UAV group only; the BS does not move): the critic also sees
     :func:`~uavmec.models.move_features.local_move_features`.
     """
     n_agents, obs_dim, act_dim = _group_sizes(env_cfg)[group]
+    if arch == "device" and group == "uav":
+        return TensorDictModule(LocalDeviceCritic(env_cfg, hidden=_device_hidden(net),
+                                                  activation=net.activation_class, device=device),
+                                in_keys=[(group, "observation"), (group, "action")],
+                                out_keys=[(group, "local_value")])
     move_features = move_features and group == "uav"
     afterstate = afterstate and group == "uav"
     extra = local_feature_dim(env_cfg) if move_features else 0
@@ -105,8 +132,13 @@ def make_local_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
 def make_global_critic(env_cfg: EnvConfig, *, net: NetworkConfig,
                        device: torch.device | str | None = None,
                        layernorm: bool = False, move_features: bool = False,
-                       afterstate: bool = False) -> TensorDictModule:
+                       afterstate: bool = False, arch: str = "mlp") -> TensorDictModule:
     """FRL ``Q^g(s, a_all)``, one network; call twice for twin critics."""
+    if arch == "device":
+        return TensorDictModule(DeviceCritic(env_cfg, n_agents=1, hidden=_device_hidden(net),
+                                             activation=net.activation_class, rows=False,
+                                             device=device),
+                                in_keys=["state", "joint_action"], out_keys=["global_value"])
     extra = global_feature_dim(env_cfg) if move_features else 0
     module = MLP(in_features=env_cfg.state_dim + joint_action_dim(env_cfg) + extra, out_features=1,
                  depth=len(net.global_critic_hidden), num_cells=list(net.global_critic_hidden),

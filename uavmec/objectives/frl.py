@@ -99,6 +99,7 @@ class FRLLoss(TwoGroupLoss):
                     gamma: float = 0.99, policy_noise: float = 0.2, noise_clip: float = 0.5,
                     device: torch.device | str | None = None, critic_layernorm: bool = False,
                     critic_move_features: bool = False, critic_afterstate: bool = False,
+                    critic_arch: str = "mlp",
                     reward_centering: bool = False, **actor_options) -> "FRLLoss":
         """Build fresh networks sized for ``env_cfg`` (ablation flags included) and wrap them.
 
@@ -107,7 +108,7 @@ class FRLLoss(TwoGroupLoss):
         """
         uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device, **actor_options)
         ln = {"layernorm": critic_layernorm, "move_features": critic_move_features,
-              "afterstate": critic_afterstate}
+              "afterstate": critic_afterstate, "arch": critic_arch}
         globals_ = [make_global_critic(env_cfg, net=net, device=device, **ln)
                     for _ in range(2 if twin_global else 1)]
         local = {}

@@ -69,6 +69,7 @@ class MADDPGLoss(TwoGroupLoss):
     def from_config(cls, env_cfg: EnvConfig, *, net: NetworkConfig, gamma: float = 0.99,
                     device: torch.device | str | None = None, critic_layernorm: bool = False,
                     critic_move_features: bool = False, critic_afterstate: bool = False,
+                    critic_arch: str = "mlp",
                     reward_centering: bool = False, **actor_options) -> "MADDPGLoss":
         """Build fresh networks sized for ``env_cfg`` and wrap them.
 
@@ -77,7 +78,7 @@ class MADDPGLoss(TwoGroupLoss):
         """
         uav_actor, bs_actor = make_actors(env_cfg, net=net, device=device, **actor_options)
         ln = {"layernorm": critic_layernorm, "move_features": critic_move_features,
-              "afterstate": critic_afterstate}
+              "afterstate": critic_afterstate, "arch": critic_arch}
         return cls(uav_actor=uav_actor, bs_actor=bs_actor,
                    uav_critic=make_central_critic(env_cfg, "uav", net=net, device=device, **ln),
                    bs_critic=make_central_critic(env_cfg, "bs", net=net, device=device, **ln),

@@ -202,6 +202,7 @@ _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
            # SPEC §10b options, both algorithms (off = the paper's setting)
            "n_step": 1, "reward_centering": False, "critic_layernorm": False,
            "critic_move_features": False, "critic_afterstate": False,
+           "critic_arch": "mlp",
            "target_update": "actor", "critic_warmup": 0, "score_head": "mlp", "move_head": "mlp",
            "prior": "none", "prior_scale": 0.5, "learn": "all",
            "prefill_greedy": 0, "prefill_random": 0}
@@ -243,12 +244,15 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
             raise ValueError(f"{key} must be an integer ≥ 0 (iterations), got {hp[key]!r}")
     if not 0.0 < float(hp["prior_scale"]) <= 2.0:
         raise ValueError(f"prior_scale must be in (0, 2], got {hp['prior_scale']}")
+    if hp["critic_arch"] not in ("mlp", "device"):
+        raise ValueError(f"critic_arch must be mlp or device, got {hp['critic_arch']!r}")
     actor_options = {"score_head": hp["score_head"], "move_head": hp["move_head"],
                      "prior": hp["prior"],
                      "prior_scale": float(hp["prior_scale"]), "learn": hp["learn"]}
     common = {"critic_layernorm": bool(hp["critic_layernorm"]),
               "critic_move_features": bool(hp["critic_move_features"]),
               "critic_afterstate": bool(hp["critic_afterstate"]),
+              "critic_arch": str(hp["critic_arch"]),
               "reward_centering": bool(hp["reward_centering"]), **actor_options}
     if isinstance(net, str):
         net = NetworkConfig.preset(net)

@@ -41,7 +41,7 @@ CHECKPOINT = Path("checkpoints") / "last.pt"
 
 LEARNING_KEYS: tuple[str, ...] = (
     "gamma", "action_reg", "n_step", "reward_centering", "critic_layernorm",
-    "critic_move_features", "critic_afterstate", "target_update",
+    "critic_move_features", "critic_afterstate", "critic_arch", "target_update",
     "critic_warmup", "score_head", "move_head", "prior", "prior_scale", "learn", "prefill_greedy",
     "prefill_random")
 """Algorithm keys a profile may set for both algorithms (``algo.<key>: null`` = the profile's)."""
