@@ -9,7 +9,8 @@ of the form
 
 one small MLP ``q`` shared by all K devices (K times the data per weight, and
 permutation-equivariant in k), applied to each device's own features ``x_k``:
-its ages, stage and remaining work, owner, the distance and soft coverage of
+its ages, the distance to the nearest UAV and a soft "covered by any UAV" (10 m
+wide), its stage and remaining work, owner, the distance and soft coverage of
 every UAV **after this slot's move** (p' = p + D·move, differentiable, see
 :mod:`uavmec.models.move_features`), every UAV's score for it (raw and centred),
 and the actions of its owner (CPU, power, mean hop-2 weight, BS CPU weight and
@@ -32,6 +33,10 @@ from uavmec.env.config import EnvConfig
 from uavmec.env.observations import state_positions
 from uavmec.models.actors import PerAgentLinear
 from uavmec.models.move_features import hop1_rate_fraction, soft_coverage, step_of
+
+
+COVER_WIDTH_M = 10.0
+"""Width (m) of the soft "covered by any UAV" feature: its gradient reaches ≈ 3 widths."""
 
 
 def _per_agent_mlp(n_agents: int, n_in: int, hidden: tuple[int, ...],
@@ -58,6 +63,9 @@ def device_features(cfg: EnvConfig, state: Tensor, joint: Tensor) -> tuple[Tenso
     nxt = (uav + step_of(uav_a[..., :2], cfg)).clamp(0.0, 1.0)
     dist = torch.linalg.vector_norm(nxt.unsqueeze(-2) - dev.unsqueeze(-3), dim=-1)   # [*, M, K]
     cov = soft_coverage(dist, cfg)
+    # how far the device is from being covered: nearest UAV, and a wide soft "covered by any"
+    near = dist.amin(-2)                                                   # [*, K]
+    any_cov = 1.0 - torch.prod(1.0 - soft_coverage(dist, cfg, width_m=COVER_WIDTH_M), dim=-2)
     score = uav_a[..., 2:2 + k]                                            # [*, M, K]
     centred = score - score.mean(-1, keepdim=True)
     power = uav_a[..., 2 + k]
@@ -70,7 +78,8 @@ def device_features(cfg: EnvConfig, state: Tensor, joint: Tensor) -> tuple[Tenso
     t_frac = state[..., -1:]
     ctx = torch.cat([aoi_u.mean(-1, keepdim=True), aoi_b.mean(-1, keepdim=True), t_frac,
                      stage.mean(-1)], dim=-1)                              # [*, 7]
-    x = torch.cat([aoi_u.unsqueeze(-1), aoi_b.unsqueeze(-1), stage.transpose(-1, -2),
+    x = torch.cat([aoi_u.unsqueeze(-1), aoi_b.unsqueeze(-1), near.unsqueeze(-1),
+                   any_cov.unsqueeze(-1), stage.transpose(-1, -2),
                    frac.unsqueeze(-1), owner.transpose(-1, -2), dist.transpose(-1, -2),
                    cov.transpose(-1, -2), score.transpose(-1, -2), centred.transpose(-1, -2),
                    owned, ctx.unsqueeze(-2).expand(*ctx.shape[:-1], k, ctx.shape[-1])], dim=-1)
@@ -85,7 +94,7 @@ def device_features(cfg: EnvConfig, state: Tensor, joint: Tensor) -> tuple[Tenso
 def device_feature_dims(cfg: EnvConfig) -> tuple[int, int]:
     """``(F, C)``: per-device feature size and the global term's input size."""
     m, l_ = cfg.num_uavs, cfg.hop2_subcarriers
-    return 19 + 5 * m, 7 + m + 2 * m * l_ + 3 * m + 1
+    return 21 + 5 * m, 7 + m + 2 * m * l_ + 3 * m + 1
 
 
 class DeviceCritic(nn.Module):

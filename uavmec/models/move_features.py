@@ -37,9 +37,10 @@ def step_of(move: Tensor, cfg: EnvConfig) -> Tensor:
     return move / norm.clamp_min(1.0) * (cfg.max_step_m / cfg.area_m)
 
 
-def soft_coverage(dist: Tensor, cfg: EnvConfig) -> Tensor:
-    """σ((r_max − W·d) / (2D)) for distances ``d`` in area units."""
-    return torch.sigmoid((cfg.coverage_radius_m - cfg.area_m * dist) / (2.0 * cfg.max_step_m))
+def soft_coverage(dist: Tensor, cfg: EnvConfig, width_m: float | None = None) -> Tensor:
+    """σ((r_max − W·d) / w) for distances ``d`` in area units; ``w`` = 2D by default (m)."""
+    width = 2.0 * cfg.max_step_m if width_m is None else width_m
+    return torch.sigmoid((cfg.coverage_radius_m - cfg.area_m * dist) / width)
 
 
 def global_move_features(cfg: EnvConfig, state: Tensor, joint_action: Tensor) -> Tensor:
