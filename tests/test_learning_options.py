@@ -349,3 +349,13 @@ def test_device_critics_train_and_pass_gradient_to_every_actor(algo: str) -> Non
     for params in (loss.uav_actor_params, loss.bs_actor_params):
         grads = [p.grad for p in params.values(True, True) if p.grad is not None]
         assert grads and any(bool(g.abs().sum() > 0) for g in grads)
+
+
+def test_algo_uav_reward_picks_the_training_reward() -> None:
+    from uavmec.training.loop import training_env_config
+
+    base = EnvConfig()
+    assert training_env_config(base, {"name": "frl"}) is base
+    assert training_env_config(base, {"uav_reward": "team"}).uav_reward == "team"
+    with pytest.raises(ValueError, match="uav_reward"):
+        training_env_config(base, {"uav_reward": "selfish"})

@@ -19,7 +19,8 @@ from uavmec.cli import UsageError, env_config_from, print_last_line, refuse_bad_
 from uavmec.evaluation import evaluate_policy
 from uavmec.policies import make_heuristic
 from uavmec.analysis.overhead import overhead_bits
-from uavmec.training.loop import Profile, resolve_learning, train, write_metrics
+from uavmec.training.loop import (Profile, resolve_learning, train, training_env_config,
+                                  write_metrics)
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")
@@ -31,6 +32,10 @@ def main(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(cfg.threads))
     profile = Profile.from_dict(OmegaConf.to_container(cfg.profile, resolve=True))
     algo = resolve_learning(OmegaConf.to_container(cfg.algo, resolve=True), profile)
+    try:
+        env_cfg = training_env_config(env_cfg, algo)
+    except ValueError as err:
+        raise UsageError(f"`algo.uav_reward`: {err}") from None
     if not isinstance(cfg.seed, int) or isinstance(cfg.seed, bool):
         raise UsageError(f"`seed` must be an integer, got {cfg.seed!r}")
     out = train(env_cfg, algo=algo, profile=profile, seed=int(cfg.seed), run_dir=cfg.run_dir,

@@ -8,6 +8,7 @@ max_grad_norm: null
 action_reg: null         # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off
 # SPEC §10b learning options, the same keys for both algorithms. null = the profile's
 # choice (profile.learning.<key>), or the paper's setting (off) where the profile names none.
+uav_reward: null          # the UAV agents' training reward: voronoi | team; null = the profile's, else env.uav_reward
 n_step: null              # n-step returns (TorchRL MultiStepTransform); 1 = TD(0)
 reward_centering: null    # subtract a running mean reward from the TD targets
 critic_layernorm: null    # LayerNorm after every hidden layer of every critic

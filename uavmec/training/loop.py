@@ -40,11 +40,22 @@ CHECKPOINT = Path("checkpoints") / "last.pt"
 
 
 LEARNING_KEYS: tuple[str, ...] = (
-    "gamma", "action_reg", "n_step", "reward_centering", "critic_layernorm",
+    "uav_reward", "gamma", "action_reg", "n_step", "reward_centering", "critic_layernorm",
     "critic_move_features", "critic_afterstate", "critic_arch", "target_update",
     "critic_warmup", "score_head", "move_head", "prior", "prior_scale", "learn", "prefill_greedy",
     "prefill_random")
 """Algorithm keys a profile may set for both algorithms (``algo.<key>: null`` = the profile's)."""
+
+
+def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfig:
+    """The env the agents learn in: ``env_cfg`` with ``algo.uav_reward`` if that is set.
+
+    The UAV reward is the training signal of the UAV agents; the AoI metrics do not
+    depend on it, so a profile may pick it (``team``: the Voronoi reward rewards
+    shedding stale devices, see docs/learning.md).
+    """
+    reward = algo.get("uav_reward")
+    return env_cfg if reward is None else env_cfg.replace(uav_reward=str(reward))
 
 
 def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
@@ -246,6 +257,11 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     """
     run_dir = Path(run_dir)
     algo = resolve_learning(algo, profile)
+    try:
+        env_cfg = training_env_config(env_cfg, algo)
+    except ValueError as err:
+        raise UsageError(f"`algo.uav_reward`: {err}") from None
+    algo.pop("uav_reward", None)
     name = algo.pop("name", None)
     if name not in ("frl", "maddpg"):
         raise UsageError(f"`algo` must be one of frl, maddpg; got `{name}`")
