@@ -8,7 +8,7 @@ federation_every: 10      # E_f actor updates per aggregation round; null = neve
 federation_weight: 0.5    # w = Ω_mm; 1 = no federation, 1/M = full averaging
 policy_noise: 0.2         # target policy smoothing std
 noise_clip: 0.5
-use_local_critics: true   # ablation: false = global term only
+use_local_critics: null   # ablation: false = global term only; null = the profile's choice, else true (SPEC §10)
 twin_global: true         # ablation: false = a single global critic
 max_grad_norm: null
 action_reg: null         # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off

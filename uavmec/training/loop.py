@@ -46,6 +46,9 @@ LEARNING_KEYS: tuple[str, ...] = (
     "prefill_random")
 """Algorithm keys a profile may set for both algorithms (``algo.<key>: null`` = the profile's)."""
 
+ALGO_LEARNING_KEYS: dict[str, tuple[str, ...]] = {"frl": ("use_local_critics",), "maddpg": ()}
+"""Keys of one algorithm's own structure a profile may set (ignored for the other)."""
+
 
 def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfig:
     """The env the agents learn in: ``env_cfg`` with ``algo.uav_reward`` if that is set.
@@ -65,7 +68,8 @@ def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, A
     learner's paper default (option off) applies.
     """
     out = dict(algo)
-    for key in LEARNING_KEYS:
+    own = ALGO_LEARNING_KEYS.get(str(out.get("name")), ())
+    for key in (*LEARNING_KEYS, *own):
         if out.get(key) is None:
             out.pop(key, None)
             if (profile.learning or {}).get(key) is not None:
@@ -120,7 +124,8 @@ class Profile:
                              f"{self.warmup_iters!r}")
         if not 0.0 < float(self.tau) <= 1.0:
             raise UsageError(f"`profile.tau` must be in (0, 1], got {self.tau}")
-        unknown = sorted(set(self.learning or {}) - set(LEARNING_KEYS))
+        allowed = set(LEARNING_KEYS).union(*ALGO_LEARNING_KEYS.values())
+        unknown = sorted(set(self.learning or {}) - allowed)
         if unknown:
             raise UsageError(f"`profile.learning.{unknown[0]}` is not a learning option; valid: "
                              f"{', '.join(LEARNING_KEYS)}")
