@@ -1,12 +1,13 @@
-# Small networks, many parallel envs, sized for one core of a 2-core CPU (see docs/learning.md
-# for the measured learning curves that chose these values).
+# Small networks, many parallel envs, sized for one core of a 2-core CPU: one run ≈ 6–8 min with
+# another run on the other core. The `learning` block was chosen from the measured learning
+# curves in docs/learning.md; every key there is also an `algo.<key>=…` override.
 name: quick
 net: {actor_hidden: [128, 128], local_critic_hidden: [128, 128], global_critic_hidden: [128, 128], activation: relu}
 num_envs: 16
 steps_per_iter: 25        # 400 frames per iteration
 iterations: 150           # 60,000 frames = 600 episodes of 100 slots
 warmup_iters: 2
-updates_per_iter: 32
+updates_per_iter: 16      # 2,400 critic updates
 batch_size: 128
 buffer_size: 100000
 tau: 0.01
@@ -14,14 +15,17 @@ noise: {sigma_init: 0.3, sigma_end: 0.05}
 eval_every: 25
 eval_episodes: 16
 checkpoint_every: 10
-# SPEC §10b options for both algorithms (algo.<key>=… overrides one)
+# SPEC §10b options, the same for both algorithms (docs/learning.md measures each)
 learning:
+  uav_reward: team          # the UAV agents learn from the all-device UAV-tier age (Voronoi rewards shedding)
   gamma: 0.95
   n_step: 5
   reward_centering: true
-  critic_layernorm: true
+  critic_layernorm: true    # MLP critics only (FRL's BS local critic, when local critics are on)
   target_update: critic
   critic_warmup: 500
   score_head: shared
+  critic_arch: device
   prefill_greedy: 10
   prefill_random: 5
+  use_local_critics: false  # FRL only: its local critics' move gradient points the wrong way (docs/learning.md)
