@@ -1,4 +1,4 @@
-"""Summarise the learning study: ``python experiments/learning_table.py [results/learning]``.
+"""Summarise the learning study: ``python experiments/learning_table.py [FOLDER] [--prefix P]``.
 
 Reads the run records ``<config>_s<seed>.json`` written by
 ``experiments/learning_run.sh`` and prints one markdown row per config: BS and
@@ -39,10 +39,17 @@ def load(folder: Path) -> dict[str, list[dict]]:
 
 
 def main(argv: list[str]) -> None:
+    prefix = ""
+    if "--prefix" in argv:
+        i = argv.index("--prefix")
+        prefix = argv[i + 1]
+        argv = argv[:i] + argv[i + 2:]
     folder = Path(argv[0]) if argv else Path("results/learning")
     print("| config | seeds | BS AoI | UAV AoI | BS / random | BS / greedy | better than untrained | wall (s) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for config, recs in sorted(load(folder).items()):
+        if not config.startswith(prefix):
+            continue
         recs.sort(key=lambda r: r["seed"])
         bs = [r["aoi_bs"] for r in recs]
         uav = [r["aoi_uav"] for r in recs]

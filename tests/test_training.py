@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -65,6 +66,19 @@ def test_smoke_training_learns_and_writes_checkpoints(tmp_path, algo):
     assert all(r["bs"] < 0 for r in hist["train_rewards"])
     ckpt = torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=False)
     assert ckpt["iteration"] == 60 and ckpt["algo"] == algo
+    # diagnostics at every evaluation: AoI against updates and wall time, action
+    # saturation per dimension, critic quality against observed returns
+    first, last = hist["eval"]
+    assert first["updates"] == 0 and last["updates"] == counters["critic_updates"]
+    assert 0 <= first["wall_s"] < last["wall_s"]
+    for key in ("action/uav/move_x/mean", "action/uav/move_x/saturated", "action/uav/cpu/saturated",
+                "action/bs/bs_cpu/saturated", "critic/bs/corr", "critic/bs/bias"):
+        assert key in last, key
+    # full CPU and power learned: the CPU action saturates at +1 (measured 100 %)
+    assert last["action/uav/cpu/saturated"] > first["action/uav/cpu/saturated"]
+    # critic quality is reported (with γ = 0.99 and 100-slot episodes the observed
+    # return is cut by the episode end, so only its finiteness is checked here)
+    assert math.isfinite(last["critic/bs/corr"]) and math.isfinite(last["critic/bs/bias"])
 
 
 def test_cli_writes_metrics_and_last_line(tmp_path):
@@ -80,6 +94,8 @@ def test_cli_writes_metrics_and_last_line(tmp_path):
     assert metrics["frames"] == 4 * 8 * 25
     assert metrics["overhead"]["maddpg_bits_per_step"] > 0
     assert len(metrics["per_device_aoi_bs"]) == 4
+    assert (tmp_path / "learning_curve.png").stat().st_size > 1000   # AoI vs wall time, written by the run
+    assert metrics["updates_per_s"] > 0 and metrics["frames_per_s"] > 0
     assert (tmp_path / "checkpoints" / "last.pt").exists()
 
 
