@@ -33,6 +33,8 @@ def load(folder: Path) -> dict[str, list[dict]]:
     groups: dict[str, list[dict]] = defaultdict(list)
     for path in sorted(folder.glob("*.json")):
         rec = json.loads(path.read_text())
+        if "tag" not in rec:            # e.g. trajectories.json
+            continue
         match = re.fullmatch(r"(.+)_s(\d+)", rec["tag"])
         groups[match.group(1) if match else rec["tag"]].append(rec)
     return groups
