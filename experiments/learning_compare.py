@@ -48,7 +48,8 @@ def main() -> None:
     runs = load()
     print("| comparison | 1 − AoI_first / AoI_second (BS), mean [95 % CI] |")
     print("|---|---|")
-    pairs = [("final_frl", "final_maddpg"), ("final_frl_prior", "final_maddpg_prior")]
+    pairs = [("final_frl", "final_maddpg"), ("final_frl_prior", "final_maddpg_prior"),
+             ("final_frl_prior_move", "final_maddpg_prior_move")]
     for a, b in pairs:
         seeds = sorted(set(runs.get(a, {})) & set(runs.get(b, {})))
         if seeds:

@@ -26,9 +26,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 RESULTS = Path("results/learning")
 FIGURES = Path("figures")
 CONFIGS = {"final_frl": "FRL", "final_maddpg": "MADDPG", "final_frl_prior": "FRL + greedy prior",
-           "final_maddpg_prior": "MADDPG + greedy prior"}
+           "final_maddpg_prior": "MADDPG + greedy prior",
+           "final_frl_prior_move": "FRL + prior, moves only",
+           "final_maddpg_prior_move": "MADDPG + prior, moves only"}
 COLORS = {"final_frl": "C0", "final_maddpg": "C1", "final_frl_prior": "C2",
-          "final_maddpg_prior": "C3"}
+          "final_maddpg_prior": "C3", "final_frl_prior_move": "C4", "final_maddpg_prior_move": "C5"}
 
 
 def _records() -> dict[str, list[dict]]:
