@@ -74,8 +74,9 @@ def test_smoke_training_learns_and_writes_checkpoints(tmp_path, algo):
     for key in ("action/uav/move_x/mean", "action/uav/move_x/saturated", "action/uav/cpu/saturated",
                 "action/bs/bs_cpu/saturated", "critic/bs/corr", "critic/bs/bias"):
         assert key in last, key
-    # full CPU and power learned: the CPU action saturates at +1 (measured 100 %)
-    assert last["action/uav/cpu/saturated"] > first["action/uav/cpu/saturated"]
+    # more CPU learned: the mean CPU action rises (toward +1, full CPU)
+    assert last["action/uav/cpu/mean"] > first["action/uav/cpu/mean"] + 0.2, (
+        first["action/uav/cpu/mean"], last["action/uav/cpu/mean"])
     # critic quality is reported (with γ = 0.99 and 100-slot episodes the observed
     # return is cut by the episode end, so only its finiteness is checked here)
     assert math.isfinite(last["critic/bs/corr"]) and math.isfinite(last["critic/bs/bias"])
