@@ -21,6 +21,7 @@ from torch import nn
 from torchrl.modules import MultiAgentMLP
 
 from uavmec.env.config import EnvConfig
+from uavmec.env.observations import uav_device_features
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU,
@@ -192,8 +193,6 @@ class SharedScoreUavNet(nn.Module):
         return out
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        from uavmec.env.observations import uav_device_features
-
         rest = self.trunk(obs)                                   # [*, M, A_U − K]
         feats = uav_device_features(obs, self.k)                 # [*, M, K, 8]
         # context shared by all devices, invariant to their order: the mean device

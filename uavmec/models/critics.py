@@ -44,11 +44,6 @@ def _group_sizes(env_cfg: EnvConfig) -> dict[str, tuple[int, int, int]]:
             "bs": (1, env_cfg.bs_obs_dim, env_cfg.bs_action_dim)}
 
 
-def _check_arch(arch: str) -> None:
-    if arch not in CRITIC_ARCHS:
-        raise ValueError(f"critic_arch must be one of {', '.join(CRITIC_ARCHS)}, got {arch!r}")
-
-
 def _norm(hidden: tuple[int, ...], layernorm: bool) -> dict:
     """MLP keyword arguments for a LayerNorm after every hidden layer (SPEC §10b), or none."""
     if not layernorm:
