@@ -32,10 +32,7 @@ def main(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(cfg.threads))
     profile = Profile.from_dict(OmegaConf.to_container(cfg.profile, resolve=True))
     algo = resolve_learning(OmegaConf.to_container(cfg.algo, resolve=True), profile)
-    try:
-        env_cfg = training_env_config(env_cfg, algo)
-    except ValueError as err:
-        raise UsageError(f"`algo.uav_reward`: {err}") from None
+    env_cfg = training_env_config(env_cfg, algo)
     if not isinstance(cfg.seed, int) or isinstance(cfg.seed, bool):
         raise UsageError(f"`seed` must be an integer, got {cfg.seed!r}")
     out = train(env_cfg, algo=algo, profile=profile, seed=int(cfg.seed), run_dir=cfg.run_dir,

@@ -223,16 +223,19 @@ class TwoGroupLoss(LossModule):
         return tensordict.get(keys[0]).detach(), tensordict.get(keys[1]).detach()
 
     # ----------------------------------------------------------- targets
-    def discount(self, tensordict: TensorDictBase) -> Tensor:
-        """Per-sample bootstrap discount ``γ^k`` ``[N, 1]``: ``k`` from ``"steps_to_next_obs"``
-        (n-step returns) or 1 (TD(0))."""
+    def steps_to_next(self, tensordict: TensorDictBase) -> Tensor:
+        """Rewards summed per sample, ``k`` ``[N, 1]`` (float): ``"steps_to_next_obs"`` of
+        n-step returns, or 1 (TD(0))."""
         ref = tensordict.get(_next(self.tensor_keys.bs_reward))
         n = ref.shape[0]
         steps = tensordict.get("steps_to_next_obs", None)
         if steps is None:
-            return torch.full((n, 1), self.gamma, dtype=ref.dtype, device=ref.device)
-        return torch.pow(torch.tensor(self.gamma, dtype=ref.dtype, device=ref.device),
-                         steps.reshape(n, 1).to(ref.dtype))
+            return torch.ones((n, 1), dtype=ref.dtype, device=ref.device)
+        return steps.reshape(n, 1).to(ref.dtype)
+
+    def discount(self, tensordict: TensorDictBase) -> Tensor:
+        """Per-sample bootstrap discount ``γ^k`` ``[N, 1]`` (``k``: :meth:`steps_to_next`)."""
+        return torch.pow(self.gamma, self.steps_to_next(tensordict))
 
     def centred_reward(self, tensordict: TensorDictBase, group: str, *,
                        update: bool = False) -> Tensor:
@@ -244,18 +247,17 @@ class TwoGroupLoss(LossModule):
         reward, _ = self._reward_terminated(tensordict, group)
         if not self.reward_centering:
             return reward
-        gk = _unsqueeze_to(self.discount(tensordict), reward.ndim)
-        # Σ_{i<k} γ^i = (1 − γ^k)/(1 − γ), k steps summed into this reward
-        horizon = (1.0 - gk) / (1.0 - self.gamma) if self.gamma < 1.0 else \
-            _unsqueeze_to(tensordict.get("steps_to_next_obs", torch.ones_like(gk[..., 0]))
-                          .reshape(gk.shape[0], 1).to(reward.dtype), reward.ndim)
+        # Σ_{i<k} γ^i = (1 − γ^k)/(1 − γ) (= k for γ = 1), k steps summed into this reward
+        k = self.steps_to_next(tensordict)
+        horizon = (1.0 - torch.pow(self.gamma, k)) / (1.0 - self.gamma) if self.gamma < 1.0 else k
+        horizon = _unsqueeze_to(horizon, reward.ndim)
         buf = getattr(self, f"reward_mean_{group}")
         is_set = getattr(self, f"reward_mean_{group}_set")
         if update:
             with torch.no_grad():
                 batch_mean = (reward / horizon).mean()
-                rate = torch.where(is_set, torch.tensor(self.centering_rate), torch.tensor(1.0))
-                buf.add_(rate.to(buf) * (batch_mean - buf))
+                rate = self.centering_rate if bool(is_set) else 1.0   # the first batch sets r̄
+                buf.add_(rate * (batch_mean - buf))
                 is_set.fill_(True)
         return reward - buf * horizon
 

@@ -58,7 +58,12 @@ def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfi
     shedding stale devices, see docs/learning.md).
     """
     reward = algo.get("uav_reward")
-    return env_cfg if reward is None else env_cfg.replace(uav_reward=str(reward))
+    if reward is None:
+        return env_cfg
+    try:
+        return env_cfg.replace(uav_reward=str(reward))
+    except ValueError as err:
+        raise UsageError(f"`algo.uav_reward`: {err}") from None
 
 
 def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
@@ -262,10 +267,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     """
     run_dir = Path(run_dir)
     algo = resolve_learning(algo, profile)
-    try:
-        env_cfg = training_env_config(env_cfg, algo)
-    except ValueError as err:
-        raise UsageError(f"`algo.uav_reward`: {err}") from None
+    env_cfg = training_env_config(env_cfg, algo)
     algo.pop("uav_reward", None)
     name = algo.pop("name", None)
     if name not in ("frl", "maddpg"):
