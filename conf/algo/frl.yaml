@@ -6,6 +6,7 @@ actor_lr: 1.0e-4
 policy_delay: 2           # d: critic updates per actor update
 federation_every: 10      # E_f actor updates per aggregation round; null = never
 federation_weight: 0.5    # w = Ω_mm; 1 = no federation, 1/M = full averaging
+federation_init: null     # independent | common (every UAV actor starts from one init, as FedAvg); null = the profile's, else independent
 policy_noise: 0.2         # target policy smoothing std
 noise_clip: 0.5
 use_local_critics: null   # ablation: false = global term only; null = the profile's choice, else true (SPEC §10)
@@ -30,3 +31,5 @@ prior_scale: null         # β: the residual's range, a = clip(a_prior + β·tan
 learn: null               # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)
 prefill_greedy: null      # iterations of greedy (+ noise) episodes put in the replay before training
 prefill_random: null      # iterations of random episodes put in the replay before training
+shaping: null             # none | coverage: potential-based shaping F = γΦ(s')−Φ(s) of every training reward (Φ = −κ·mean distance to the nearest UAV)
+shaping_scale: null       # κ of the coverage potential (reward units per coverage radius)

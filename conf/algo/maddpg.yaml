@@ -24,3 +24,5 @@ prior_scale: null         # β: the residual's range, a = clip(a_prior + β·tan
 learn: null               # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)
 prefill_greedy: null      # iterations of greedy (+ noise) episodes put in the replay before training
 prefill_random: null      # iterations of random episodes put in the replay before training
+shaping: null             # none | coverage: potential-based shaping F = γΦ(s')−Φ(s) of every training reward (Φ = −κ·mean distance to the nearest UAV)
+shaping_scale: null       # κ of the coverage potential (reward units per coverage radius)

@@ -92,6 +92,13 @@ class EnvConfig:
     """UAV reward: ``voronoi`` (mean A^U over the UAV's Voronoi cell, SPEC §9, the
     reference traces') or ``team`` (mean A^U over all devices); both minus the
     collision penalty when the UAV was blocked."""
+    shaping: str = "none"
+    """Training-only potential-based shaping of every reward (:mod:`uavmec.env.shaping`):
+    ``none`` or ``coverage``; set through ``algo.shaping``, never changes AoI."""
+    shaping_scale: float = 1.0
+    """κ of the ``coverage`` potential (reward units per coverage radius)."""
+    shaping_gamma: float = 0.99
+    """γ of F = γΦ(s') − Φ(s); the learner's discount, so the optimal policy is kept."""
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -150,6 +157,12 @@ class EnvConfig:
         if not isinstance(self.uav_reward, str) or self.uav_reward not in UAV_REWARDS:
             raise ConfigError("uav_reward", f"must be one of {', '.join(UAV_REWARDS)}, "
                                             f"got {self.uav_reward!r}")
+        from uavmec.env.shaping import SHAPINGS
+        if not isinstance(self.shaping, str) or self.shaping not in SHAPINGS:
+            raise ConfigError("shaping", f"must be one of {', '.join(SHAPINGS)}, "
+                                         f"got {self.shaping!r}")
+        _check_real("shaping_scale", self.shaping_scale, low=0.0)
+        _check_real("shaping_gamma", self.shaping_gamma, low=0.0, high=1.0)
         positive = ("area_m", "uav_altitude_m", "max_step_m", "coverage_radius_m", "slot_s",
                     "hop1_bandwidth_hz", "device_power_w", "noise_w", "beta0", "uav_cpu_hz",
                     "bs_cpu_hz", "hop2_bandwidth_hz", "uav_power_w", "reward_scale_slots",

@@ -17,6 +17,7 @@ from torchrl.envs import EnvBase
 
 from uavmec.env.config import FINISH_TOL, KB_BITS, EnvConfig
 from uavmec.env.observations import backlogs, bs_observation, global_state, uav_observation
+from uavmec.env.shaping import shaping_reward
 from uavmec.env.state import (STAGE_BS_COMPUTE, STAGE_FORWARD, STAGE_UAV_COMPUTE, STAGE_UPLOAD,
                               EnvState)
 from uavmec.physics import (allocate_subcarriers, bs_cpu_shares, channel_gain, fifo_service,
@@ -437,7 +438,15 @@ class TwoHopAoIEnv(EnvBase):
         reuse = {"hop1_bits": info.pop("_hop1_bits"), "covered": info.pop("_covered")}
         if self._compiled:
             reuse = None
-        return state, info, self.observe_tensors(state, info, reward=True, reuse=reuse)
+        flat = self.observe_tensors(state, info, reward=True, reuse=reuse)
+        c = self.cfg
+        if c.shaping != "none":
+            f = shaping_reward(s.uav_xy, s.dev_xy, state.uav_xy, state.dev_xy,
+                               scale=c.shaping_scale, radius_m=c.coverage_radius_m,
+                               gamma=c.shaping_gamma)
+            flat["uav.reward"] = flat["uav.reward"] + f[..., None, None]
+            flat["bs.reward"] = flat["bs.reward"] + f[..., None, None]
+        return state, info, flat
 
     def _to_tensordict(self, flat: dict[str, Tensor]) -> TensorDict:
         c, bs = self.cfg, tuple(self.batch_size)

@@ -209,10 +209,25 @@ _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
 _DEFAULTS: dict[str, dict[str, Any]] = {
     "maddpg": {**_COMMON, "policy_delay": 1},
     "frl": {**_COMMON, "policy_delay": 2, "federation_every": 10, "federation_weight": 0.5,
+            "federation_init": "independent",
             "policy_noise": 0.2, "noise_clip": 0.5, "use_local_critics": True,
             "twin_global": True},
 }
 """Hyper-parameters each algorithm accepts, with defaults (SPEC §10)."""
+
+
+@torch.no_grad()
+def common_init_(params: TensorDictBase) -> TensorDictBase:
+    """Give every agent agent 0's initial weights, in place (FedAvg's broadcast of one model).
+
+    Agents initialised independently have hidden units in unrelated orders, so averaging
+    their weights (federation) mixes unrelated features; from one common start the
+    rounds average networks whose units correspond (McMahan et al. 2017, Fig. 1).
+    """
+    for leaf in params.values(include_nested=True, leaves_only=True):
+        if leaf.ndim > 0:
+            leaf.data.copy_(leaf.data[:1].expand_as(leaf))
+    return params
 
 
 def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Mapping[str, Any],
@@ -272,6 +287,13 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
                                        noise_clip=hp["noise_clip"], device=hp["device"],
                                        **common)
     federation = None
+    if algo == "frl":
+        if hp["federation_init"] not in ("independent", "common"):
+            raise ValueError(f"federation_init must be independent or common, got "
+                             f"{hp['federation_init']!r}")
+        if hp["federation_init"] == "common":
+            common_init_(loss.uav_actor_params)
+            common_init_(loss.target_uav_actor_params)
     if algo == "frl" and hp["federation_every"] is not None:
         federation = Federation(num_agents=env_cfg.num_uavs, weight=hp["federation_weight"],
                                 every=int(hp["federation_every"]))

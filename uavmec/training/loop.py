@@ -34,7 +34,9 @@ from uavmec.io import atomic_torch_save, atomic_write_json
 from uavmec.policies import make_heuristic
 from uavmec.policies.prior import with_prior
 from uavmec.training.diagnostics import rollout_diagnostics
-from uavmec.training.learner import Learner, make_learner
+from uavmec.training.learner import _COMMON, Learner, make_learner
+
+DEFAULT_GAMMA = float(_COMMON["gamma"])
 
 CHECKPOINT = Path("checkpoints") / "last.pt"
 
@@ -43,10 +45,11 @@ LEARNING_KEYS: tuple[str, ...] = (
     "uav_reward", "gamma", "action_reg", "n_step", "reward_centering", "critic_layernorm",
     "critic_move_features", "critic_afterstate", "critic_arch", "target_update",
     "critic_warmup", "score_head", "move_head", "prior", "prior_scale", "learn", "prefill_greedy",
-    "prefill_random")
+    "prefill_random", "shaping", "shaping_scale")
 """Algorithm keys a profile may set for both algorithms (``algo.<key>: null`` = the profile's)."""
 
-ALGO_LEARNING_KEYS: dict[str, tuple[str, ...]] = {"frl": ("use_local_critics",), "maddpg": ()}
+ALGO_LEARNING_KEYS: dict[str, tuple[str, ...]] = {"frl": ("use_local_critics", "federation_init"),
+                                                 "maddpg": ()}
 """Keys of one algorithm's own structure a profile may set (ignored for the other)."""
 
 
@@ -55,15 +58,26 @@ def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfi
 
     The UAV reward is the training signal of the UAV agents; the AoI metrics do not
     depend on it, so a profile may pick it (``team``: the Voronoi reward rewards
-    shedding stale devices, see docs/learning.md).
+    shedding stale devices, see docs/learning.md). Likewise ``algo.shaping`` /
+    ``algo.shaping_scale`` add potential-based shaping (:mod:`uavmec.env.shaping`) with
+    the learner's γ.
     """
-    reward = algo.get("uav_reward")
-    if reward is None:
-        return env_cfg
-    try:
-        return env_cfg.replace(uav_reward=str(reward))
-    except ValueError as err:
-        raise UsageError(f"`algo.uav_reward`: {err}") from None
+    changes: dict[str, Any] = {}
+    if algo.get("uav_reward") is not None:
+        changes["uav_reward"] = str(algo["uav_reward"])
+    if algo.get("shaping") is not None:
+        changes["shaping"] = algo["shaping"]
+        changes["shaping_gamma"] = float(algo["gamma"] if algo.get("gamma") is not None
+                                         else DEFAULT_GAMMA)
+    if algo.get("shaping_scale") is not None:
+        changes["shaping_scale"] = algo["shaping_scale"]
+    for key, value in changes.items():
+        try:
+            env_cfg = env_cfg.replace(**{key: value})
+        except ValueError as err:
+            where = "gamma" if key == "shaping_gamma" else key
+            raise UsageError(f"`algo.{where}`: {err}") from None
+    return env_cfg
 
 
 def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
@@ -268,7 +282,8 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     run_dir = Path(run_dir)
     algo = resolve_learning(algo, profile)
     env_cfg = training_env_config(env_cfg, algo)
-    algo.pop("uav_reward", None)
+    for key in ("uav_reward", "shaping", "shaping_scale"):
+        algo.pop(key, None)
     name = algo.pop("name", None)
     if name not in ("frl", "maddpg"):
         raise UsageError(f"`algo` must be one of frl, maddpg; got `{name}`")
