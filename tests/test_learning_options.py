@@ -359,3 +359,37 @@ def test_algo_uav_reward_picks_the_training_reward() -> None:
     assert training_env_config(base, {"uav_reward": "team"}).uav_reward == "team"
     with pytest.raises(ValueError, match="uav_reward"):
         training_env_config(base, {"uav_reward": "selfish"})
+
+
+# ------------------------------------------------------------------ move_head=cell
+def test_own_cell_from_the_observation_is_the_voronoi_cell() -> None:
+    from uavmec.models.actors import own_cell
+    from uavmec.physics import nearest_uav
+    cfg = EnvConfig()
+    env = uavmec.make_env(batch_size=(5,), seed=11)
+    td = env.reset()
+    obs = td["uav", "observation"]
+    cell = own_cell(obs, uav_device_features(obs, cfg.num_devices), cfg.num_devices, cfg.num_uavs)
+    near = nearest_uav(td["info", "uav_pos"], td["info", "dev_pos"])
+    assert torch.equal(cell, near.unsqueeze(-2) == torch.arange(cfg.num_uavs).unsqueeze(-1))
+
+
+def test_cell_move_head_steps_toward_a_device_of_its_own_cell() -> None:
+    """Whatever the logits, the attended point is a convex mix of own-cell devices: with one
+    device per cell the head's move direction points at that device (before the trunk's part)."""
+    from uavmec.models.actors import SharedScoreUavNet
+    cfg = EnvConfig(num_uavs=2, num_devices=2, hop2_subcarriers=2, noma_users=1,
+                    layout={"devices": [[20.0, 20.0], [180.0, 180.0]],
+                            "uavs": [[60.0, 40.0], [150.0, 120.0]]})
+    env = uavmec.make_env(seed=0, **cfg.to_dict())
+    obs = env.reset()["uav", "observation"]
+    net = SharedScoreUavNet(cfg, hidden=(8,), activation=torch.nn.Tanh, cell_move=True)
+    with torch.no_grad():
+        for p in net.trunk.parameters():
+            p.zero_()   # isolate the attended part of the move
+        move = net(obs)[..., :2]
+    want = torch.tensor([[20.0 - 60.0, 20.0 - 40.0], [180.0 - 150.0, 180.0 - 120.0]])
+    cos = torch.nn.functional.cosine_similarity(move, want, dim=-1)
+    torch.testing.assert_close(cos, torch.ones(2), atol=1e-5, rtol=0)
+    with pytest.raises(ValueError, match="score_head=shared"):
+        make_actors(cfg, net=NET, move_head="cell")

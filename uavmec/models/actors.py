@@ -160,14 +160,24 @@ class SharedScoreUavNet(nn.Module):
     most" is then a function of one device's features), of unit length beyond one
     step D and proportional within it. κ_m is learned per UAV (initially 1.5:
     tanh(1.5) ≈ 0.9 of a full step, away from saturation).
+
+    With ``cell_move`` (``move_head=cell``) the soft choice is restricted to the
+    devices of the UAV's own Voronoi cell (nearest UAV = this one), computed from
+    the UAV's own observation (its position, the devices' relative positions and
+    all UAV positions). Over the whole area the untrained head (near-uniform
+    weights) flies every UAV to the same centroid; over its cell, it flies each
+    toward its cell's centroid — a Lloyd step, spreading the UAVs. A UAV with an
+    empty cell attends over all devices.
     Returns pre-activations ``[*, M, A_U]`` in the SPEC §9 layout.
     """
 
     def __init__(self, env_cfg: EnvConfig, *, hidden: tuple[int, ...],
                  activation: type[nn.Module], head_hidden: int = 32,
-                 layernorm: bool = False, attend_move: bool = False,
+                 layernorm: bool = False, attend_move: bool = False, cell_move: bool = False,
                  device: torch.device | str | None = None) -> None:
         super().__init__()
+        self.cell_move = cell_move
+        attend_move = attend_move or cell_move
         self.k = env_cfg.num_devices
         self.m = env_cfg.num_uavs
         self.n_rest = env_cfg.uav_action_dim - self.k
@@ -203,13 +213,32 @@ class SharedScoreUavNet(nn.Module):
         scores = self.head_out(self.head_act(self.head_in(x))).squeeze(-1)   # [*, M, K]
         move = rest[..., :2]
         if self.attend_move:
-            weights = torch.softmax(self.move_out(self.head_act(self.move_in(x))).squeeze(-1), -1)
+            logits = self.move_out(self.head_act(self.move_in(x))).squeeze(-1)   # [*, M, K]
+            if self.cell_move:
+                logits = logits.masked_fill(~own_cell(obs, feats, self.k, self.m), -1e4)
+            weights = torch.softmax(logits, -1)
             toward = (weights.unsqueeze(-1) * feats[..., 2:4]).sum(-2)          # [*, M, 2]
             # a direction of length ≤ 1, ∝ distance within one step D (soft-normalised)
             direction = toward * torch.rsqrt(toward.pow(2).sum(-1, keepdim=True)
                                              + self.step_frac ** 2)
             move = move + self.move_gain * direction
         return torch.cat([move, scores, rest[..., 2:]], dim=-1)
+
+
+def own_cell(obs: torch.Tensor, feats: torch.Tensor, k: int, m: int) -> torch.Tensor:
+    """``[*, M, K]`` bool: device k lies in UAV m's Voronoi cell, from m's own observation.
+
+    Reads (SPEC §9 layout, area units) the UAV's position ``obs[8K:8K+2]``, all UAV
+    positions ``obs[8K+4:8K+4+2M]`` and the devices' relative positions ``feats[..., 2:4]``.
+    Ties count as members (both UAVs attend).
+    """
+    own = obs[..., 8 * k:8 * k + 2]                                          # [*, M, 2]
+    uavs = obs[..., 8 * k + 4:8 * k + 4 + 2 * m].unflatten(-1, (m, 2))       # [*, M, M, 2]
+    rel = feats[..., 2:4]                                                    # [*, M, K, 2]
+    dev = own.unsqueeze(-2) + rel                                            # [*, M, K, 2]
+    to_all = torch.linalg.vector_norm(dev.unsqueeze(-2) - uavs.unsqueeze(-3), dim=-1)  # [*, M, K, M]
+    mine = torch.linalg.vector_norm(rel, dim=-1)                            # [*, M, K]
+    return mine <= to_all.amin(-1) + 1e-6
 
 
 class ActionHead(nn.Module):
@@ -278,8 +307,9 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
     Args:
         score_head: ``"mlp"`` (K score outputs of the MLP) or ``"shared"``
             (:class:`SharedScoreUavNet`).
-        move_head: ``"mlp"`` or ``"attend"`` (with ``score_head="shared"``: the move
-            attends over devices, see :class:`SharedScoreUavNet`).
+        move_head: ``"mlp"``, ``"attend"`` or ``"cell"`` (with ``score_head="shared"``: the
+            move attends over all devices, or over the UAV's Voronoi cell; see
+            :class:`SharedScoreUavNet`).
         prior: ``"none"`` or a prior name; with a prior the module also reads
             ``("uav","prior_action")`` and is residual on it (:class:`ActionHead`).
 
@@ -289,10 +319,11 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
         >>> actor.out_keys
         [('uav', 'action')]
     """
-    if move_head not in ("mlp", "attend"):
-        raise ValueError(f"move_head must be mlp or attend, got {move_head!r}")
-    if move_head == "attend" and score_head != "shared":
-        raise ValueError("move_head=attend needs score_head=shared (both are per-device heads)")
+    if move_head not in ("mlp", "attend", "cell"):
+        raise ValueError(f"move_head must be mlp, attend or cell, got {move_head!r}")
+    if move_head in ("attend", "cell") and score_head != "shared":
+        raise ValueError(f"move_head={move_head} needs score_head=shared (both are per-device "
+                         f"heads)")
     if score_head == "mlp":
         body: nn.Module = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=env_cfg.uav_action_dim,
                                      n_agents=env_cfg.num_uavs, hidden=net.actor_hidden,
@@ -300,7 +331,8 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
     elif score_head == "shared":
         body = SharedScoreUavNet(env_cfg, hidden=net.actor_hidden,
                                  activation=net.activation_class,
-                                 attend_move=move_head == "attend", device=device)
+                                 attend_move=move_head == "attend",
+                                 cell_move=move_head == "cell", device=device)
     else:
         raise ValueError(f"score_head must be mlp or shared, got {score_head!r}")
     residual = prior != "none"
