@@ -25,6 +25,7 @@ learning:
   target_update: critic
   critic_warmup: 500
   score_head: shared
+  move_head: cell           # the move attends over the UAV's own Voronoi cell (docs/learning.md: moves were the whole gap)
   critic_arch: device
   prefill_greedy: 10
   prefill_random: 5
