@@ -20,9 +20,9 @@ from scipy import stats
 RESULTS = Path("results/learning")
 
 
-def load() -> dict[str, dict[int, dict]]:
+def load(prefix: str = "final_") -> dict[str, dict[int, dict]]:
     out: dict[str, dict[int, dict]] = defaultdict(dict)
-    for path in sorted(RESULTS.glob("final_*.json")):
+    for path in sorted(RESULTS.glob(f"{prefix}*.json")):
         rec = json.loads(path.read_text())
         m = re.fullmatch(r"(.+)_s(\d+)", rec["tag"])
         if m:
@@ -45,11 +45,14 @@ def paired(a: list[float], b: list[float]) -> str:
 
 
 def main() -> None:
-    runs = load()
+    import sys
+    prefix = sys.argv[sys.argv.index("--prefix") + 1] if "--prefix" in sys.argv else "final_"
+    runs = load(prefix)
     print("| comparison | 1 − AoI_first / AoI_second (BS), mean [95 % CI] |")
     print("|---|---|")
-    pairs = [("final_frl", "final_maddpg"), ("final_frl_prior", "final_maddpg_prior"),
-             ("final_frl_prior_move", "final_maddpg_prior_move")]
+    # FRL vs MADDPG wherever both ran with the same tag otherwise
+    pairs = [(a, a.replace("frl", "maddpg")) for a in sorted(runs)
+             if "frl" in a and a.replace("frl", "maddpg") in runs]
     for a, b in pairs:
         seeds = sorted(set(runs.get(a, {})) & set(runs.get(b, {})))
         if seeds:

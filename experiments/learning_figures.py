@@ -1,10 +1,10 @@
 """Figures of docs/learning.md from the study records: ``python experiments/learning_figures.py``.
 
 * ``figures/learning_curves.png``: evaluation BS AoI against wall time for the
-  final configurations (mean over seeds at each evaluation, band = min..max),
+  configurations of :data:`CONFIGS` (mean over seeds at each evaluation, band = min..max),
   with ``random`` and ``greedy`` (same episodes) and the bound as dashed lines;
 * ``figures/learning_trajectories.png``: the UAV paths of evaluation episode 0 of
-  the learned FRL and MADDPG policies (seed 0), read from
+  the learned policies of :data:`TRAJECTORIES` (seed 0), read from
   ``results/learning/trajectories.json`` (written here from
   ``outputs/learning/<tag>/metrics.json`` when those exist).
 """
@@ -25,18 +25,24 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 RESULTS = Path("results/learning")
 FIGURES = Path("figures")
-CONFIGS = {"final_frl": "FRL", "final_maddpg": "MADDPG", "final_frl_prior": "FRL + greedy prior",
-           "final_maddpg_prior": "MADDPG + greedy prior",
-           "final_frl_prior_move": "FRL + prior, moves only",
-           "final_maddpg_prior_move": "MADDPG + prior, moves only"}
-COLORS = {"final_frl": "C0", "final_maddpg": "C1", "final_frl_prior": "C2",
-          "final_maddpg_prior": "C3", "final_frl_prior_move": "C4", "final_maddpg_prior_move": "C5"}
+CONFIGS = {"cell_frl": "FRL", "cell_maddpg": "MADDPG",
+           "cellprior_move_frl": "FRL + greedy prior, moves only",
+           "cellprior_move_maddpg": "MADDPG + greedy prior, moves only",
+           "final_frl": "FRL, MLP move head (previous profile)",
+           "final_maddpg": "MADDPG, MLP move head (previous profile)"}
+COLORS = {"cell_frl": "C0", "cell_maddpg": "C1", "cellprior_move_frl": "C2",
+          "cellprior_move_maddpg": "C3", "final_frl": "C0", "final_maddpg": "C1"}
+STYLES = {"final_frl": ":", "final_maddpg": ":"}
+TRAJECTORIES = {"cell_frl_s0": "FRL", "cell_maddpg_s0": "MADDPG",
+                "final_frl_s0": "FRL, MLP move head (previous)"}
 
 
 def _records() -> dict[str, list[dict]]:
     groups: dict[str, list[dict]] = defaultdict(list)
-    for path in sorted(RESULTS.glob("final_*.json")):
+    for path in sorted(RESULTS.glob("*.json")):
         rec = json.loads(path.read_text())
+        if "tag" not in rec:
+            continue
         match = re.fullmatch(r"(.+)_s(\d+)", rec["tag"])
         if match and match.group(1) in CONFIGS:
             groups[match.group(1)].append(rec)
@@ -51,6 +57,7 @@ def learning_curves(groups: dict[str, list[dict]]) -> Path:
         xs = [sum(r["eval_history"][i]["wall_s"] for r in recs) / len(recs) for i in range(n)]
         ys = [[r["eval_history"][i]["aoi_bs"] for r in recs] for i in range(n)]
         ax.plot(xs, [sum(y) / len(y) for y in ys], marker="o", color=COLORS[config],
+                linestyle=STYLES.get(config, "-"),
                 label=f"{CONFIGS[config]} ({len(recs)} seeds)")
         ax.fill_between(xs, [min(y) for y in ys], [max(y) for y in ys], color=COLORS[config],
                         alpha=0.12, linewidth=0)
@@ -77,7 +84,7 @@ def learning_curves(groups: dict[str, list[dict]]) -> Path:
 def trajectories() -> Path | None:
     store = RESULTS / "trajectories.json"
     data = json.loads(store.read_text()) if store.exists() else {}
-    for tag in ("final_frl_s0", "final_maddpg_s0", "final_frl_prior_s0"):
+    for tag in TRAJECTORIES:
         metrics = Path("outputs/learning") / tag / "metrics.json"
         if metrics.exists():
             m = json.loads(metrics.read_text())
@@ -85,7 +92,7 @@ def trajectories() -> Path | None:
     if not data:
         return None
     store.write_text(json.dumps(data))
-    tags = [t for t in ("final_frl_s0", "final_maddpg_s0", "final_frl_prior_s0") if t in data]
+    tags = [t for t in TRAJECTORIES if t in data]
     fig, axes = plt.subplots(1, len(tags), figsize=(4.4 * len(tags), 4.6), squeeze=False)
     for ax, tag in zip(axes[0], tags):
         tr = data[tag]["trajectory"]
@@ -109,8 +116,7 @@ def trajectories() -> Path | None:
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
-        name = tag.removeprefix("final_").removesuffix("_s0").replace("_prior", " + prior").upper()
-        ax.set_title(f"{name}, seed 0 (episode BS AoI {data[tag]['aoi_bs']:.1f})", fontsize=9)
+        ax.set_title(f"{TRAJECTORIES[tag]}, seed 0 (episode BS AoI {data[tag]['aoi_bs']:.1f})", fontsize=9)
     fig.tight_layout()
     out = FIGURES / "learning_trajectories.png"
     fig.savefig(out, dpi=130)
@@ -121,7 +127,7 @@ def trajectories() -> Path | None:
 def main(argv: list[str]) -> None:
     groups = _records()
     if not groups:
-        print("no final_* records in results/learning: nothing drawn", file=sys.stderr)
+        print("no study records in results/learning: nothing drawn", file=sys.stderr)
         raise SystemExit(2)
     print(learning_curves(groups))
     print(trajectories())
