@@ -1,13 +1,13 @@
-# Small networks, many parallel envs, sized for one core of a 2-core CPU: one run ≈ 6–8 min with
+# Small networks, many parallel envs, sized for one core of a 2-core CPU: one run ≈ 1.5–3 min with
 # another run on the other core. The `learning` block was chosen from the measured learning
 # curves in docs/learning.md; every key there is also an `algo.<key>=…` override.
 name: quick
 net: {actor_hidden: [128, 128], local_critic_hidden: [128, 128], global_critic_hidden: [128, 128], activation: relu}
 num_envs: 16
 steps_per_iter: 25        # 400 frames per iteration
-iterations: 150           # 60,000 frames = 600 episodes of 100 slots
+iterations: 50            # 20,000 frames = 200 episodes of 100 slots (150 measured no better: docs/learning.md)
 warmup_iters: 2
-updates_per_iter: 16      # 2,400 critic updates
+updates_per_iter: 16      # 800 critic updates
 batch_size: 128
 buffer_size: 100000
 tau: 0.01
