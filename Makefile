@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 PROFILE ?= quick
 TORCH_VERSION := 2.13.0
 
-.PHONY: setup test test-slow train evaluate bench reproduce-figures clean
+.PHONY: setup test test-slow test-cluster train evaluate bench reproduce-figures clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PY_BOOT) -m venv $(VENV)
@@ -21,6 +21,12 @@ test: $(STAMP)
 
 test-slow: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q -m slow
+
+# SLURM sweeps on a one-node cluster on localhost (experiments/cluster/local_slurm.sh):
+# installs slurm-wlm and munge if missing (apt-get, root); the tests start and stop it.
+test-cluster: $(STAMP)
+	bash experiments/cluster/local_slurm.sh install
+	WANDB_MODE=disabled $(PY) -m pytest -q -m cluster
 
 train: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m uavmec.train algo=frl profile=quick

@@ -160,6 +160,7 @@ do_start() {
   mkdir -p "$DIR"/{munge,state,spool,log}
   chmod 0700 "$DIR" "$DIR/munge"
   rm -rf "${DIR:?}/state/"* "${DIR:?}/spool/"*   # a fresh cluster: no jobs left from an earlier one
+  : >"$DIR/log/jobcomp.log"                       # one line per job end or requeue, this cluster only
   if [[ ! -s $DIR/munge/munge.key ]]; then
     (umask 077; head -c 1024 /dev/urandom >"$DIR/munge/munge.key")
   fi

@@ -55,7 +55,7 @@ from uavmec.io import atomic_write_json
 __all__ = [
     "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "KEY_VERSION",
     "RunSpec", "Job", "ResultStore", "spec_from_cfg", "canonical", "resolve_path", "profile_label",
-    "expand", "expand_experiment", "list_experiments", "run_job", "compose_context",
+    "expand", "expand_experiment", "list_experiments", "run_job", "cached_job", "compose_context",
 ]
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -381,6 +381,29 @@ def _heuristic_record(spec: RunSpec, cfg: DictConfig, experiment: str) -> RunRec
                "machine": _machine()})
 
 
+def _job_context(cfg: DictConfig, overrides: Sequence[str] | None
+                 ) -> tuple[RunSpec, ResultStore, str, dict[str, Any], dict[str, Any]]:
+    spec = spec_from_cfg(cfg)
+    store = ResultStore(Path(str(cfg.get("results_dir", "results"))))
+    experiment = str(cfg.get("experiment_name", "adhoc"))
+    info = {"label": spec.label(), "overrides": list(overrides or ())}
+    summary = {"key": spec.key, "algo": spec.algo, "seed": spec.seed, "label": spec.label(),
+               "experiment": experiment}
+    return spec, store, experiment, info, summary
+
+
+def cached_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None
+               ) -> dict[str, Any] | None:
+    """The summary of the job of ``cfg`` if its record exists (adding it to the asking
+    experiment's index, as :func:`run_job` does for a cached job), else None."""
+    spec, store, experiment, info, summary = _job_context(cfg, overrides)
+    rec = store.load(spec.key)
+    if rec is None:
+        return None
+    store.add_to_index(spec.profile_name, experiment, spec.key, info)
+    return {**summary, "status": "cached", "aoi_bs": rec.aoi_bs, "aoi_uav": rec.aoi_uav}
+
+
 def run_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None) -> dict[str, Any]:
     """Run (or skip, if cached) the job of a composed sweep config; returns a summary.
 
@@ -390,17 +413,11 @@ def run_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None) -> dict[
     checkpoint; the checkpoint is deleted once the record exists unless
     ``keep_checkpoints`` is true.
     """
-    spec = spec_from_cfg(cfg)
-    store = ResultStore(Path(str(cfg.get("results_dir", "results"))))
-    experiment = str(cfg.get("experiment_name", "adhoc"))
+    done = cached_job(cfg, overrides=overrides)
+    if done is not None:
+        return done
+    spec, store, experiment, info, summary = _job_context(cfg, overrides)
     key = spec.key
-    info = {"label": spec.label(), "overrides": list(overrides or ())}
-    summary = {"key": key, "algo": spec.algo, "seed": spec.seed, "label": spec.label(),
-               "experiment": experiment}
-    rec = store.load(key)
-    if rec is not None:
-        store.add_to_index(spec.profile_name, experiment, key, info)
-        return {**summary, "status": "cached", "aoi_bs": rec.aoi_bs, "aoi_uav": rec.aoi_uav}
 
     import torch
 

@@ -3,9 +3,13 @@
 #       hydra.launcher.partition=cpu hydra.launcher.timeout_min=720
 # Results land in the same cache (results/records/<key>.json) as local runs, so local and
 # cluster sweeps can be mixed; put results_dir on a shared filesystem.
+# Jobs whose record exists are answered without a SLURM job, so re-running a finished
+# sweep submits nothing; the jobs import the uavmec of this clone (PYTHONPATH, see
+# uavmec/experiments/cluster.py). Tested on a local one-node cluster: tests/test_cluster.py.
 defaults:
   - submitit_slurm
 
+_target_: hydra_plugins.uavmec_slurm_launcher.cached_slurm.CachedSlurmLauncher
 partition: null            # SLURM partition (sbatch --partition); null = the cluster default
 account: null              # sbatch --account, if your cluster needs one
 qos: null
@@ -20,6 +24,6 @@ array_parallelism: 64      # most jobs running at once
 # times; it resumes from runs/<key>/checkpoints/last.pt, so nothing is lost.
 max_num_timeout: 3
 signal_delay_s: 120
-setup: null                # shell lines run before the job, e.g. ["source .venv/bin/activate"]
+setup: null                # shell lines run before the job, e.g. ["source /shared/uavmec/.venv/bin/activate"]
 additional_parameters: {}  # any other sbatch option, e.g. {mail-type: END}
 submitit_folder: ${hydra.sweep.dir}/.submitit/%j
