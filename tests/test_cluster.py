@@ -308,21 +308,22 @@ def test_figures_and_tables_build_as_from_a_local_sweep(sweeps, jobs, tmp_path):
     shutil.copytree(sweeps["local"], expected)
     shutil.copyfile(R.ResultStore(sweeps["resume"]).record_path(sweeps["key"]),
                     R.ResultStore(expected).record_path(sweeps["key"]))
-    pages = {}
+    pages, pngs = {}, {}
     meta = {"date": datetime.datetime(2000, 1, 1), "machine": "m", "command": "c"}
     for name, root in (("slurm", sweeps["slurm"]), ("local", expected)):
         store = R.ResultStore(root)
         recs, missing = XF.figure_records(store, label, "fig1_rewards")
         assert len(recs) == len(jobs) and not missing
-        (png, pdf), _ = XF.write_figure("fig1_rewards", recs, tmp_path / name)
+        (png, pdf), _ = XF.write_figure("fig1_rewards", recs, tmp_path / "figures")
         assert png.read_bytes()[:4] == b"\x89PNG" and pdf.read_bytes()[:4] == b"%PDF"
+        pngs[name] = png.read_bytes()
         page = XF.results_page({"fig1_rewards": recs}, label=label,
                                figure_paths={"fig1_rewards": (png, pdf)},
                                docs_path=tmp_path / "results.md", meta=meta)
-        pages[name] = [line.replace(f"/{name}/", "/x/") for line in page.splitlines()
-                       if "wall time" not in line]
+        pages[name] = [line for line in page.splitlines() if "wall time" not in line]
     assert pages["slurm"] == pages["local"]
     assert any("greedy" in line for line in pages["slurm"])
+    assert pngs["slurm"] == pngs["local"]  # the same figure, pixel for pixel
 
 
 def test_rerun_submits_nothing(sweeps, env, jobs):

@@ -150,8 +150,33 @@ def test_slurm_launcher_composes():
                                           "hydra.launcher.partition=cpu"],
                       return_hydra_config=True)
     launcher = cfg.hydra.launcher
-    assert launcher._target_.endswith("SlurmLauncher")
+    assert launcher._target_.endswith("uavmec_slurm_launcher.cached_slurm.CachedSlurmLauncher")
     assert launcher.partition == "cpu" and launcher.timeout_min > 0 and launcher.cpus_per_task >= 1
+
+
+def test_slurm_sweep_of_finished_runs_submits_nothing(tmp_path):
+    """Every record cached: the SLURM launcher answers the jobs itself, no sbatch (none here:
+    the shim on PATH fails and leaves a mark). The real cluster path: tests/test_cluster.py."""
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    results = tmp_path / "results"
+    for algo in ("greedy", "random"):
+        assert R.run_job(tiny_cfg(results, f"algo={algo}", "experiment_name=first"))["status"] == "ran"
+    shim = tmp_path / "bin"
+    shim.mkdir()
+    (shim / "sbatch").write_text(f'#!/bin/sh\ntouch "{tmp_path}/called"\nexit 1\n')
+    (shim / "sbatch").chmod(0o755)
+    cmd = [sys.executable, "-m", "uavmec.sweep", "-m", "algo=greedy,random", *TINY,
+           f"results_dir={results}", "experiment_name=again", "hydra/launcher=slurm"]
+    env = dict(os.environ, WANDB_MODE="disabled", PATH=f"{shim}{os.pathsep}{os.environ['PATH']}")
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env, timeout=240)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-3000:]
+    assert "2 of 2 jobs have a finished record; submitting 0" in proc.stdout + proc.stderr
+    assert not (tmp_path / "called").exists()
+    store = R.ResultStore(results)
+    label = R.expand(TINY)[0].spec.profile_name
+    assert store.index_keys(label, "again") == store.index_keys(label, "first")
+    assert len(store.index_keys(label, "again")) == 2
+    assert not list(results.glob("sweeps/again/*/.submitit"))
 
 
 # ----------------------------------------------------------------------------- the cache
