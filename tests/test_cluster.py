@@ -55,8 +55,13 @@ SLURM = ["hydra/launcher=slurm", "hydra.launcher.partition=debug",
          "hydra.launcher.cpus_per_task=1", "hydra.launcher.mem_gb=1",
          "hydra.launcher.timeout_min=10", "threads=1"]
 CHECKPOINT_ITER = 12
-SWEEP_TIMEOUT_S = 420      # the whole SLURM sweep, requeue included
-CHECKPOINT_TIMEOUT_S = 240  # until the interrupted job's first checkpoint
+# Every wait has a timeout, sized for an idle 2-core machine with room to spare; the jobs
+# run at nice 19, so on a machine busy with other work scale them up, e.g.
+# UAVMEC_CLUSTER_TIMEOUT_SCALE=3 make test-cluster.
+SCALE = float(os.environ.get("UAVMEC_CLUSTER_TIMEOUT_SCALE", "1"))
+SWEEP_TIMEOUT_S = 420 * SCALE       # the whole SLURM sweep, requeue included
+CHECKPOINT_TIMEOUT_S = 240 * SCALE  # until the interrupted job's first checkpoint
+RUN_TIMEOUT_S = 300 * SCALE         # the local sweep, the resume reference, the re-run
 # fields that differ between two runs of the same config: timings and the machine
 VOLATILE = ("wall_s", "job_wall_s", "machine")
 
@@ -217,7 +222,11 @@ def sweeps(env, jobs, tmp_path_factory):
             assert len(folders) == 1, folders
             job_id = folders[0].name  # <array job id>_<task id>
             signal_job(env, job_id)
-            proc.wait(timeout=max(10.0, SWEEP_TIMEOUT_S - (time.monotonic() - t0)))
+            try:
+                proc.wait(timeout=max(10.0, SWEEP_TIMEOUT_S - (time.monotonic() - t0)))
+            except subprocess.TimeoutExpired:
+                pytest.fail(f"the SLURM sweep did not finish in {SWEEP_TIMEOUT_S:.0f} s; squeue: "
+                            f"{squeue(env)}\n{(base / 'slurm.err').read_text()[-3000:]}")
         except BaseException:
             proc.kill()  # its SLURM jobs are cancelled when the cluster stops
             proc.wait()
@@ -227,14 +236,14 @@ def sweeps(env, jobs, tmp_path_factory):
         (base / "slurm.err").read_text()[-4000:]
 
     # 2. the same sweep on this machine (joblib), and a local run resumed from the snapshot
-    loc = run(sweep_cmd(local, "hydra.launcher.n_jobs=2"), env, 300)
+    loc = run(sweep_cmd(local, "hydra.launcher.n_jobs=2"), env, RUN_TIMEOUT_S)
     assert loc.returncode == 0, loc.stdout[-2000:] + loc.stderr[-3000:]
     dest = resume / "runs" / key / "checkpoints" / "last.pt"
     dest.parent.mkdir(parents=True)
     shutil.copyfile(snapshot, dest)
     job = jobs[target]
     res = run([sys.executable, "-m", "uavmec.sweep", *job.overrides, f"results_dir={resume}"],
-              env, 300)
+              env, RUN_TIMEOUT_S)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
     return {"slurm": slurm, "local": local, "resume": resume, "target": target, "key": key,
             "job_id": job_id, "snapshot": snapshot, "base": base, "slurm_wall_s": slurm_wall}
@@ -330,7 +339,7 @@ def test_rerun_submits_nothing(sweeps, env, jobs):
     store = R.ResultStore(sweeps["slurm"])
     stamps = {k: store.record_path(k).stat().st_mtime_ns for k in store.done_keys()}
     before = sbatch_calls(env)
-    out = run(sweep_cmd(sweeps["slurm"], *SLURM), env, 180)
+    out = run(sweep_cmd(sweeps["slurm"], *SLURM), env, RUN_TIMEOUT_S)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-3000:]
     assert sbatch_calls(env) == before
     text = out.stdout + out.stderr
