@@ -68,6 +68,7 @@ munge_ok() { timeout 5 munge -n -S "$SOCKET" | timeout 5 unmunge -S "$SOCKET"; }
 ctld_ok() { timeout 5 scontrol ping | grep -q UP; }
 node_state() { timeout 5 sinfo -h -n "$NODE" -o %T 2>/dev/null | head -n1; }
 node_idle() { [[ $(node_state) == idle ]]; }
+node_up() { [[ $(node_state) =~ ^(idle|mixed|allocated|completing)$ ]]; }  # busy is fine too
 no_jobs() { [[ -z $(timeout 5 squeue -h -o %A 2>/dev/null) ]]; }
 
 log_tail() {
@@ -148,7 +149,7 @@ do_start() {
   [[ $(id -u) == 0 ]] || die "cannot start: slurmd must run as root (this is uid $(id -u))"
   local m c d
   m=$(pid_of munged) c=$(pid_of slurmctld) d=$(pid_of slurmd)
-  if [[ -n $m && -n $c && -n $d ]] && node_idle; then
+  if [[ -n $m && -n $c && -n $d ]] && node_up; then
     say "already running (node $NODE $(node_state)); export SLURM_CONF=$CONF"
     return 0
   fi
