@@ -3,12 +3,13 @@ defaults:
   - algo: frl
   - profile: quick
   - logger: csv
+  - override hydra/job_logging: none   # no train.log: Hydra writes no file (see hydra.run below)
   - _self_
 
 seed: 0
 device: cpu
-resume: false                 # continue from ${run_dir}/checkpoints/last.pt
-run_dir: outputs/train/${algo.name}-${profile.name}-seed${seed}
+resume: false                 # continue from <run_dir>/checkpoints/last.pt (same resolved config only)
+run_dir: null                 # null: outputs/train/<algo>-<profile>-seed<S>-<8 hex of the resolved config> (docs/training.md)
 eval_seed_offset: 1000003     # evaluation envs use seed + this: never a training seed
 baselines: true               # also evaluate random and greedy on the same seeds at the end
 progress: true                # tqdm bar
@@ -16,7 +17,8 @@ threads: 1                    # torch CPU threads; small nets gain little from m
 
 hydra:
   run:
-    dir: ${run_dir}
+    dir: .                    # the program creates run_dir itself, once every value is checked
+  output_subdir: null         # it also writes <run_dir>/.hydra/config.yaml and overrides.yaml
   sweep:
     dir: multirun/train/${now:%Y%m%d-%H%M%S}
     subdir: ${hydra.job.num}

@@ -42,3 +42,18 @@ def refuse_bad_input(main: Callable[[DictConfig], Any]) -> Callable[[DictConfig]
 def print_last_line(summary: dict[str, Any]) -> None:
     """The machine-readable last line of a command: one JSON object."""
     print(json.dumps(summary, sort_keys=True), flush=True)
+
+
+def run_app(main: Callable[[], Any], config_name: str) -> Any:
+    """Run a Hydra main after refusing, in one line, an override of a key that does not exist.
+
+    Hydra's own message for ``env.num_device=9`` advises ``+env.num_device=9``; this
+    one names the closest existing key (:func:`uavmec.config_check.unknown_key_message`).
+    """
+    from uavmec.config_check import unknown_key_message
+
+    message = unknown_key_message(config_name, sys.argv[1:])
+    if message is not None:
+        print(f"error: {message}", file=sys.stderr)
+        sys.exit(2)
+    return main()

@@ -12,43 +12,64 @@ from pathlib import Path
 
 import hydra
 import torch
+from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
-from uavmec.cli import UsageError, env_config_from, print_last_line, refuse_bad_input
+from uavmec.cli import env_config_from, print_last_line, refuse_bad_input, run_app
+from uavmec.config_check import check_bool, check_device, check_int, check_logger
 from uavmec.evaluation import evaluate_policy
+from uavmec.io import atomic_write_text
 from uavmec.policies import make_heuristic
 from uavmec.analysis.overhead import overhead_bits
+from uavmec.run_dirs import claim_run_dir, default_run_dir, run_config
 from uavmec.training.loop import (Profile, resolve_learning, train, training_env_config,
                                   write_metrics)
+
+
+def write_config_files(run_dir: Path, cfg: DictConfig) -> None:
+    """``<run_dir>/.hydra/config.yaml`` (the composed config, resolved, ``run_dir`` filled in)
+    and ``overrides.yaml``: written by the program once every value is checked, not by Hydra."""
+    resolved = OmegaConf.to_container(cfg, resolve=True)
+    resolved["run_dir"] = str(run_dir)
+    atomic_write_text(run_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(resolved))
+    overrides = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
+    atomic_write_text(run_dir / ".hydra" / "overrides.yaml", OmegaConf.to_yaml(overrides))
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")
 @refuse_bad_input
 def main(cfg: DictConfig) -> dict:
+    seed = check_int("seed", cfg.seed)
+    threads = check_int("threads", cfg.threads, minimum=1)
+    eval_seed_offset = check_int("eval_seed_offset", cfg.eval_seed_offset)
+    resume, use_baselines, progress = (check_bool(k, cfg[k])
+                                       for k in ("resume", "baselines", "progress"))
+    device = check_device(cfg.device)
+    logger_cfg = OmegaConf.to_container(cfg.logger, resolve=True)
+    check_logger(logger_cfg)
     env_cfg = env_config_from(cfg)
-    if not isinstance(cfg.threads, int) or cfg.threads < 1:
-        raise UsageError(f"`threads` must be an integer ≥ 1, got {cfg.threads!r}")
-    torch.set_num_threads(int(cfg.threads))
+    torch.set_num_threads(threads)
     profile = Profile.from_dict(OmegaConf.to_container(cfg.profile, resolve=True))
     algo = resolve_learning(OmegaConf.to_container(cfg.algo, resolve=True), profile)
     env_cfg = training_env_config(env_cfg, algo)
-    if not isinstance(cfg.seed, int) or isinstance(cfg.seed, bool):
-        raise UsageError(f"`seed` must be an integer, got {cfg.seed!r}")
-    out = train(env_cfg, algo=algo, profile=profile, seed=int(cfg.seed), run_dir=cfg.run_dir,
-                device=str(cfg.device), resume=bool(cfg.resume),
-                logger_cfg=OmegaConf.to_container(cfg.logger, resolve=True),
-                eval_seed_offset=int(cfg.eval_seed_offset), progress=bool(cfg.progress))
+    run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
+    run_dir = Path(cfg.run_dir) if cfg.run_dir is not None else default_run_dir(run_cfg)
+    claim_run_dir(run_dir, resume=resume)
+    out = train(env_cfg, algo=algo, profile=profile, seed=seed, run_dir=run_dir,
+                device=device, resume=resume, logger_cfg=logger_cfg,
+                eval_seed_offset=eval_seed_offset, progress=progress,
+                on_start=lambda d: write_config_files(d, cfg))
     final, learner = out["final"], out["learner"]
     bound = lower_bound_bs_aoi(env_cfg)
     baselines = {}
-    if cfg.baselines:
+    if use_baselines:
         for name in ("random", "greedy"):
             res = evaluate_policy(make_heuristic(name, env_cfg, seed=out["eval_seed"]), env_cfg,
                                   episodes=profile.eval_episodes, seed=out["eval_seed"],
-                                  device=str(cfg.device))
+                                  device=device)
             baselines[name] = {"aoi_uav": res["aoi_uav"], "aoi_bs": res["aoi_bs"]}
-    summary = {"algo": algo["name"], "profile": profile.name, "seed": int(cfg.seed),
+    summary = {"algo": algo["name"], "profile": profile.name, "seed": seed, "run_dir": str(run_dir),
                "aoi_uav": final["aoi_uav"], "aoi_bs": final["aoi_bs"],
                "lower_bound_bs": bound, "wall_s": out["wall_s"]}
     for name, res in baselines.items():
@@ -71,11 +92,12 @@ def main(cfg: DictConfig) -> dict:
         "updates_per_s": learner.critic_updates / max(out["wall_s"], 1e-9),
         "eval_seed": out["eval_seed"], "eval_episodes": profile.eval_episodes,
     }
-    write_metrics(cfg.run_dir, metrics)
+    write_metrics(run_dir, metrics)
     from uavmec.plotting.learning_curves import plot_learning_curve
 
-    plot_learning_curve(metrics, Path(cfg.run_dir) / "learning_curve.png", x="wall_s")
-    print(f"\nevaluation on {profile.eval_episodes} episodes (seed {out['eval_seed']}), "
+    plot_learning_curve(metrics, run_dir / "learning_curve.png", x="wall_s")
+    print(f"\nrun directory: {run_dir}")
+    print(f"evaluation on {profile.eval_episodes} episodes (seed {out['eval_seed']}), "
           f"mean AoI in slots:")
     print(f"  {'policy':<10}{'UAV tier':>10}{'BS tier':>10}")
     print(f"  {algo['name']:<10}{final['aoi_uav']:>10.3f}{final['aoi_bs']:>10.3f}")
@@ -87,4 +109,4 @@ def main(cfg: DictConfig) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    run_app(main, "train")

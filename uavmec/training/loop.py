@@ -16,7 +16,7 @@ import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import torch
 from tensordict import TensorDictBase
@@ -26,6 +26,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.envs.transforms import MultiStepTransform
 from torchrl.modules import AdditiveGaussianModule
 
+from uavmec.checkpoints import check_resume
 from uavmec.cli import UsageError
 from uavmec.env.config import EnvConfig
 from uavmec.env.two_hop import TwoHopAoIEnv
@@ -33,6 +34,7 @@ from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_torch_save, atomic_write_json
 from uavmec.policies import make_heuristic
 from uavmec.policies.prior import with_prior
+from uavmec.run_dirs import run_config
 from uavmec.training.diagnostics import rollout_diagnostics
 from uavmec.training.learner import _COMMON, Learner, make_learner
 
@@ -274,14 +276,18 @@ def _make_logger(logger_cfg: Mapping[str, Any], run_dir: Path, exp_name: str):
 def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed: int,
           run_dir: str | Path, device: str = "cpu", resume: bool = False,
           logger_cfg: Mapping[str, Any] | None = None, eval_seed_offset: int = 1_000_003,
-          progress: bool = True) -> dict[str, Any]:
+          progress: bool = True, on_start: Callable[[Path], None] | None = None
+          ) -> dict[str, Any]:
     """Train ``algo`` (``{"name": "frl"|"maddpg", **hyper}``) and return the metrics dict.
 
     Writes ``<run_dir>/metrics.json`` at the end and checkpoints on the way.
+    ``on_start(run_dir)`` is called once every value is checked, before anything is
+    written (the CLI writes the run's config there).
     """
     run_dir = Path(run_dir)
     algo = resolve_learning(algo, profile)
     env_cfg = training_env_config(env_cfg, algo)
+    run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
     for key in ("uav_reward", "shaping", "shaping_scale"):
         algo.pop(key, None)
     name = algo.pop("name", None)
@@ -302,15 +308,15 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     ckpt_path = run_dir / CHECKPOINT
     if resume and ckpt_path.exists():
         ckpt = torch.load(ckpt_path, weights_only=False)
-        if ckpt["algo"] != name or ckpt["profile"] != profile.name:
-            raise UsageError(f"`resume`: checkpoint {ckpt_path} is {ckpt['algo']}/"
-                             f"{ckpt['profile']}, not {name}/{profile.name}")
+        check_resume(ckpt, run_cfg, ckpt_path)
         learner.load_state_dict(ckpt["learner"])
         history, start_iter = ckpt["history"], int(ckpt["iteration"])
         frames, wall_before = int(ckpt["frames"]), float(ckpt["wall_s"])
         torch.set_rng_state(ckpt["torch_rng"])
     elif resume:
         print(f"resume: no checkpoint at {ckpt_path}; starting a new run")
+    if on_start is not None:
+        on_start(run_dir)
 
     eval_seed = seed + eval_seed_offset
     t0 = time.perf_counter()
@@ -393,7 +399,8 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                     "iteration": it, "algo": name, "profile": profile.name,
                     "learner": learner.state_dict(), "history": history, "frames": frames,
                     "wall_s": wall_before + time.perf_counter() - t0,
-                    "torch_rng": torch.get_rng_state(), "env": env_cfg.to_dict()})
+                    "torch_rng": torch.get_rng_state(), "env": env_cfg.to_dict(),
+                    "config": run_cfg})
             if bar is not None:
                 last_eval = history["eval"][-1]["aoi_bs"]
                 bar.set_postfix(aoi_bs=f"{running_aoi:.2f}", eval_bs=f"{last_eval:.2f}",
