@@ -1,16 +1,24 @@
+# python -m uavmec.evaluate policy=random|greedy|static|checkpoint [checkpoint=RUN_DIR] …
+# Episodes: env seed = seed + eval_seed_offset, the same episodes a training run of that
+# seed is evaluated on (its final evaluation and its random/greedy baselines).
 defaults:
   - env: paper
+  - override hydra/job_logging: none   # Hydra writes no file (see hydra.run below)
   - _self_
 
-policy: greedy     # random | greedy | static
-seed: 0
+policy: greedy     # random | greedy | static | checkpoint (a trained run: needs checkpoint=…)
+checkpoint: null   # policy=checkpoint: a run directory or its checkpoints/last.pt
+seed: null         # null: 0 for a heuristic, the run's own seed for policy=checkpoint
+eval_seed_offset: 1000003   # as in `uavmec.train`: env seed = seed + this (0: seed is the env seed)
 device: cpu
+out_dir: null      # null: a new outputs/evaluate/<policy>-seed<S>-<time> per command
 eval:
-  episodes: 16
+  episodes: null   # null: 16 for a heuristic, the run's profile.eval_episodes for policy=checkpoint
 
 hydra:
   run:
-    dir: outputs/evaluate/${policy}/seed${seed}_${now:%Y%m%d-%H%M%S}
+    dir: .         # the program creates out_dir itself, once every value is checked
+  output_subdir: null
   sweep:
     dir: multirun/evaluate/${now:%Y%m%d-%H%M%S}
     subdir: ${hydra.job.num}
