@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     from tqdm.auto import tqdm
 
-    from uavmec.experiments.figures import EXPERIMENTS, aggregate
+    from uavmec.experiments.figures import EXPERIMENTS, NoRecords, aggregate
     from uavmec.experiments.runs import ResultStore, expand_experiment
 
     names = list(EXPERIMENTS) if opts["experiments"] == "all" else opts["experiments"].split(",")
@@ -160,15 +160,21 @@ def main(argv: list[str] | None = None) -> int:
             if j.key in done:
                 store.add_to_index(j.spec.profile_name, name, j.key,
                                    {"label": j.spec.label(), "overrides": list(j.overrides)})
-    out = aggregate(label=label, results_dir=opts["results_dir"],
-                    figures_dir=opts["figures_dir"], docs=opts["docs"] or None,
-                    experiments=names,
-                    meta={"wall_s": time.perf_counter() - t0, "computed": computed,
-                          "cached": len(cached), "command": _command(argv)})
+    try:
+        out = aggregate(label=label, results_dir=opts["results_dir"],
+                        figures_dir=opts["figures_dir"], docs=opts["docs"] or None,
+                        experiments=names,
+                        meta={"wall_s": time.perf_counter() - t0, "computed": computed,
+                              "cached": len(cached), "command": _command(argv)})
+    except NoRecords as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
     for name, (png, _) in out["figures"].items():
         miss = len(out["missing"][name])
         print(f"{name}: {out['records'][name]} records"
               f"{f', {miss} missing' if miss else ''} -> {_show(png)} (+ .pdf)")
+    for name in out["skipped"]:
+        print(f"{name}: 0 records, figure not written")
     if out["docs"]:
         print(f"wrote {_show(out['docs'])}")
     print(f"total wall time {(time.perf_counter() - t0) / 60:.1f} min")

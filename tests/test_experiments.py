@@ -301,14 +301,13 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
     assert "159 unique runs (75 trained" in text
 
 
-def test_aggregate_reports_missing_and_survives_empty(tmp_path):
+def test_aggregate_reports_missing_and_refuses_empty(tmp_path):
     store = R.ResultStore(tmp_path)
     store.add_to_index("quick-00000000", "fig1_rewards", "0123456789abcdef")  # never finished
-    out = XF.aggregate(label="quick-00000000", results_dir=tmp_path, figures_dir=tmp_path / "f",
-                       docs=tmp_path / "r.md", experiments=["fig1_rewards", "fig2_trajectories"])
-    assert out["missing"]["fig1_rewards"] == ["0123456789abcdef"]
-    assert (tmp_path / "f" / "fig2_trajectories.pdf").exists()
-    assert any("no records" in n for n in out["notes"]["fig2_trajectories"])
+    with pytest.raises(XF.NoRecords, match="no run records"):
+        XF.aggregate(label="quick-00000000", results_dir=tmp_path, figures_dir=tmp_path / "f",
+                     docs=tmp_path / "r.md", experiments=["fig1_rewards", "fig2_trajectories"])
+    assert not (tmp_path / "f").exists() and not (tmp_path / "r.md").exists()
 
 
 def test_reproduce_refuses_bad_input_before_work(tmp_path, capsys):

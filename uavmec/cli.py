@@ -5,11 +5,16 @@ from __future__ import annotations
 import functools
 import json
 import sys
+from pathlib import Path
 from typing import Any, Callable
 
 from omegaconf import DictConfig, OmegaConf
 
 from uavmec.env.config import ConfigError, EnvConfig
+
+
+CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
+"""The Hydra config directory, absolute: the apps also run in-process (tests, notebooks)."""
 
 
 class UsageError(ValueError):

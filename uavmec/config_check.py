@@ -15,11 +15,9 @@ import importlib.util
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from uavmec.cli import UsageError
+from uavmec.cli import CONF_DIR, UsageError
 
 __all__ = ["check_int", "check_bool", "check_device", "check_logger", "unknown_key_message"]
-
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
 
 def check_int(key: str, value: Any, *, minimum: int | None = None,
@@ -156,6 +154,7 @@ def unknown_key_message(config_name: str, args: Sequence[str],
         match = difflib.get_close_matches(last, keys, n=1, cutoff=0.6)
         where = f"`{parent}`" if parent else "the config"
         if match:
-            return f"`{key}` is not a key of {where}; did you mean `{'.'.join(filter(None, [parent, match[0]]))}`?"
+            near = f"{parent}.{match[0]}" if parent else match[0]
+            return f"`{key}` is not a key of {where}; did you mean `{near}`?"
         return f"`{key}` is not a key of {where}; valid keys: {', '.join(sorted(keys))}"
     return None

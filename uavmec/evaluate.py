@@ -1,5 +1,5 @@
-"""``python -m uavmec.evaluate policy=random|greedy|static|checkpoint [checkpoint=RUN] [env.<key>=…]
-[eval.episodes=N] [seed=S]``.
+"""``python -m uavmec.evaluate policy=random|greedy|static|checkpoint [checkpoint=RUN]
+[env.<key>=…] [eval.episodes=N] [seed=S]``.
 
 Runs deterministic evaluation episodes of a heuristic or of a trained policy in one
 batched env, writes ``metrics.json`` in a new ``outputs/evaluate/<policy>-seed<S>-<time>``
@@ -24,7 +24,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
-from uavmec.cli import UsageError, env_config_from, print_last_line, refuse_bad_input, run_app
+from uavmec.cli import (CONF_DIR, UsageError, env_config_from,
+                        print_last_line, refuse_bad_input, run_app)
 from uavmec.config_check import check_device, check_int
 from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_write_json
@@ -69,7 +70,7 @@ def _trained(cfg: DictConfig, device: str, seed: int | None, episodes: int | Non
     return learner.policy, env_cfg, facts
 
 
-@hydra.main(config_path="../conf", config_name="evaluate", version_base="1.3")
+@hydra.main(config_path=CONF_DIR, config_name="evaluate", version_base="1.3")
 @refuse_bad_input
 def main(cfg: DictConfig) -> dict:
     names = sorted(HEURISTICS) + ["checkpoint"]

@@ -16,7 +16,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
-from uavmec.cli import env_config_from, print_last_line, refuse_bad_input, run_app
+from uavmec.cli import (CONF_DIR, env_config_from,
+                        print_last_line, refuse_bad_input, run_app)
 from uavmec.config_check import check_bool, check_device, check_int, check_logger
 from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_write_text
@@ -37,7 +38,7 @@ def write_config_files(run_dir: Path, cfg: DictConfig) -> None:
     atomic_write_text(run_dir / ".hydra" / "overrides.yaml", OmegaConf.to_yaml(overrides))
 
 
-@hydra.main(config_path="../conf", config_name="train", version_base="1.3")
+@hydra.main(config_path=CONF_DIR, config_name="train", version_base="1.3")
 @refuse_bad_input
 def main(cfg: DictConfig) -> dict:
     seed = check_int("seed", cfg.seed)

@@ -30,12 +30,14 @@ from typing import Any, Callable, Mapping, Sequence
 from omegaconf import OmegaConf
 
 from uavmec.analysis.results import RunRecord
+from uavmec.cli import UsageError
 from uavmec.env.config import EnvConfig
 from uavmec.experiments.runs import CONF_DIR, ROOT, ResultStore, resolve_path
 from uavmec.io import atomic_write_text
 
 __all__ = ["FigureSpec", "FIGURES", "EXPERIMENTS", "figure_records", "write_figure",
-           "results_page", "label_for", "aggregate", "actor_presets", "machine_description", "main"]
+           "results_page", "label_for", "aggregate", "NoRecords", "actor_presets",
+           "machine_description", "main"]
 
 Paths = tuple[Path, Path]
 REFS = ("random", "greedy")
@@ -207,26 +209,44 @@ def label_for(profile: str, overrides: Sequence[str] = ()) -> str:
     return expand([f"profile={profile}", *overrides])[0].spec.profile_name
 
 
+class NoRecords(UsageError):
+    """Nothing to aggregate: the committed figures and results page are left as they are."""
+
+
 def aggregate(*, label: str, results_dir: str | Path = "results",
               figures_dir: str | Path = "figures", docs: str | Path | None = "docs/results.md",
               experiments: Sequence[str] | None = None,
               meta: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Write every figure (PNG + PDF) and, if ``docs``, the results page.
+    """Write the figure (PNG + PDF) of every experiment that has records and, if ``docs``,
+    the results page.
 
     ``label`` is the profile's index label (:func:`label_for`, e.g. ``quick-3f09a1c2``).
+    An experiment without a single record keeps its existing figure files (it is
+    listed under ``"skipped"``); with no record at all nothing is written and
+    :class:`NoRecords` is raised, so a fresh clone cannot blank the committed
+    ``figures/`` and ``docs/results.md``.
 
     Returns ``{"figures": {experiment: (png, pdf)}, "records": {experiment: n},
-    "missing": {experiment: [keys]}, "notes": {experiment: [warnings]}, "docs": path}``.
+    "missing": {experiment: [keys]}, "notes": {experiment: [warnings]}, "skipped":
+    [experiments], "docs": path}``.
     """
     store = ResultStore(Path(results_dir))
     names = list(experiments or EXPERIMENTS)
     by_exp, missing, paths, notes = {}, {}, {}, {}
     for e in names:
-        recs, miss = figure_records(store, label, e)
-        by_exp[e], missing[e] = recs, miss
-        paths[e], notes[e] = write_figure(e, recs, figures_dir)
+        by_exp[e], missing[e] = figure_records(store, label, e)
+    if not any(by_exp.values()):
+        raise NoRecords(f"no run records for profile `{label}` under {_show(store.root)} "
+                        f"(index/{label}/…): nothing written, figures and docs left as they "
+                        "are; run the sweeps first (make reproduce-figures)")
+    skipped = [e for e in names if not by_exp[e]]
+    for e in names:
+        if by_exp[e]:
+            paths[e], notes[e] = write_figure(e, by_exp[e], figures_dir)
+        else:
+            notes[e] = [f"no records: {_show(resolve_path(figures_dir) / e)}.png left as it is"]
     out: dict[str, Any] = {"figures": paths, "records": {e: len(r) for e, r in by_exp.items()},
-                           "missing": missing, "notes": notes, "docs": None}
+                           "missing": missing, "notes": notes, "skipped": skipped, "docs": None}
     if docs:
         docs_path = resolve_path(docs)
         page = results_page(by_exp, label=label, figure_paths=paths, docs_path=docs_path,
@@ -257,11 +277,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: unknown experiment `{bad[0]}`; choices: {', '.join(EXPERIMENTS)}",
               file=sys.stderr)
         return 2
-    out = aggregate(label=label_for(args["profile"], profile_overrides),
-                    results_dir=args["results_dir"],
-                    figures_dir=args["figures_dir"], docs=args["docs"] or None, experiments=exps)
+    try:
+        out = aggregate(label=label_for(args["profile"], profile_overrides),
+                        results_dir=args["results_dir"], figures_dir=args["figures_dir"],
+                        docs=args["docs"] or None, experiments=exps)
+    except NoRecords as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     for e, (png, _) in out["figures"].items():
         print(f"{e}: {out['records'][e]} records -> {_show(png)} (+ .pdf)")
+    for e in out["skipped"]:
+        print(f"{e}: 0 records, figure not written")
     if out["docs"]:
         print(f"wrote {_show(out['docs'])}")
     return 0
