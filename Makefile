@@ -23,7 +23,7 @@ test-slow: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q -m slow
 
 train: $(STAMP)
-	WANDB_MODE=disabled $(PY) -m uavmec.train algo=frl profile=quick
+	WANDB_MODE=disabled $(PY) -m uavmec.train algo=frl profile=quick resume=true
 
 evaluate: $(STAMP)
 	$(PY) -m uavmec.evaluate policy=greedy eval.episodes=16
