@@ -3,7 +3,11 @@
 Trains on the batched env, evaluates on fixed evaluation seeds (distinct from
 training seeds), writes ``metrics.json`` and checkpoints under ``run_dir`` and
 prints as its last line one JSON object with ``algo``, ``aoi_uav``, ``aoi_bs``,
-``seed``, ``wall_s``. ``resume=true`` continues from the last checkpoint.
+``seed``, ``run_dir``, ``wall_s``. ``run_dir`` defaults to
+``outputs/train/<algo>-<profile>-seed<S>-<hash of the resolved config>``
+(:mod:`uavmec.run_dirs`); a directory holding another run is refused, and
+``resume=true`` continues only a checkpoint of the same resolved config
+(:mod:`uavmec.checkpoints`). Every value is checked before any file is written.
 """
 
 from __future__ import annotations

@@ -307,7 +307,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     start_iter, frames, wall_before = 0, 0, 0.0
     ckpt_path = run_dir / CHECKPOINT
     if resume and ckpt_path.exists():
-        ckpt = torch.load(ckpt_path, weights_only=False)
+        ckpt = torch.load(ckpt_path, weights_only=False, map_location="cpu")  # any device's run
         check_resume(ckpt, run_cfg, ckpt_path)
         learner.load_state_dict(ckpt["learner"])
         history, start_iter = ckpt["history"], int(ckpt["iteration"])
