@@ -29,7 +29,7 @@ test-cluster: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q -m cluster
 
 train: $(STAMP)
-	WANDB_MODE=disabled $(PY) -m uavmec.train algo=frl profile=quick
+	WANDB_MODE=disabled $(PY) -m uavmec.train algo=frl profile=quick resume=true
 
 evaluate: $(STAMP)
 	$(PY) -m uavmec.evaluate policy=greedy eval.episodes=16
