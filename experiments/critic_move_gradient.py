@@ -28,7 +28,8 @@ cfg = EnvConfig.from_dict(hcfg["env"])
 profile = Profile.from_dict(hcfg["profile"])
 algo = resolve_learning(hcfg["algo"], profile)
 name = algo.pop("name")
-for _k in ("uav_reward", "shaping", "shaping_scale"):
+from uavmec.checkpoints import LEARNER_ENV_KEYS
+for _k in LEARNER_ENV_KEYS:
     algo.pop(_k, None)
 learner = make_learner(name, cfg, net=profile.net, tau=profile.tau, **algo)
 ck = torch.load(f"outputs/learning/{run}/checkpoints/last.pt", weights_only=False)

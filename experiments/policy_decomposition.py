@@ -14,6 +14,7 @@ import torch
 from tensordict.nn import TensorDictModuleBase
 
 from uavmec.env.config import EnvConfig
+from uavmec.checkpoints import LEARNER_ENV_KEYS
 from uavmec.evaluation import evaluate_policy
 from uavmec.policies import make_heuristic
 from uavmec.training.learner import make_learner
@@ -25,7 +26,7 @@ def load(run: str):
     cfg = EnvConfig.from_dict(m["env"])
     algo = dict(m["algo_config"])
     name = algo.pop("name")
-    for k in ("uav_reward", "shaping", "shaping_scale"):
+    for k in LEARNER_ENV_KEYS:
         algo.pop(k, None)
     profile = Profile.from_dict(m["profile_config"])
     learner = make_learner(name, cfg, net=profile.net, tau=profile.tau, **algo)

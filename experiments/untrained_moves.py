@@ -15,6 +15,7 @@ import torch
 sys.path.insert(0, "experiments")
 from policy_decomposition import Swap, load  # noqa: E402
 
+from uavmec.checkpoints import LEARNER_ENV_KEYS
 from uavmec.evaluation import evaluate_policy  # noqa: E402
 from uavmec.policies import make_heuristic  # noqa: E402
 from uavmec.training.learner import make_learner  # noqa: E402
@@ -27,7 +28,7 @@ def main() -> None:
         m, cfg, trained, prior = load(run)
         algo = dict(m["algo_config"])
         name = algo.pop("name")
-        for k in ("uav_reward", "shaping", "shaping_scale"):
+        for k in LEARNER_ENV_KEYS:
             algo.pop(k, None)
         profile = Profile.from_dict(m["profile_config"])
         fresh = make_learner(name, cfg, net=profile.net, tau=profile.tau, seed=m["seed"], **algo)

@@ -36,6 +36,7 @@ from uavmec.policies import make_heuristic
 from uavmec.policies.prior import with_prior
 from uavmec.run_dirs import run_config
 from uavmec.training.diagnostics import rollout_diagnostics
+from uavmec.checkpoints import LEARNER_ENV_KEYS
 from uavmec.training.learner import _COMMON, Learner, make_learner
 
 DEFAULT_GAMMA = float(_COMMON["gamma"])
@@ -288,7 +289,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     algo = resolve_learning(algo, profile)
     env_cfg = training_env_config(env_cfg, algo)
     run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
-    for key in ("uav_reward", "shaping", "shaping_scale"):
+    for key in LEARNER_ENV_KEYS:
         algo.pop(key, None)
     name = algo.pop("name", None)
     if name not in ("frl", "maddpg"):
