@@ -1,12 +1,14 @@
-"""Atomic file writes: a killed run never leaves a half-written file behind."""
+"""Atomic file writes (a killed run never leaves a half-written file behind) and the
+canonical JSON form of configs that run keys and run directories hash."""
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import torch
 
@@ -47,3 +49,18 @@ def atomic_torch_save(path: str | os.PathLike, obj: Any) -> Path:
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write raw bytes atomically (e.g. a rendered figure)."""
     return _atomic(path, lambda fh: fh.write(data))
+
+
+def canonical(obj: Any) -> Any:
+    """JSON-ready copy for hashing and comparing configs: every non-bool number a float
+    (``200`` and ``200.0`` alike), mapping keys sorted, tuples as lists."""
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, (int, float)):
+        f = float(obj)
+        return f if math.isfinite(f) else repr(f)
+    if isinstance(obj, Mapping):
+        return {str(k): canonical(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(obj, (list, tuple)):
+        return [canonical(v) for v in obj]
+    raise TypeError(f"cannot hash a {type(obj).__name__} in a run config: {obj!r}")

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from uavmec.cli import UsageError
+from uavmec.io import canonical
 
 CHECKPOINT = Path("checkpoints") / "last.pt"
 """The checkpoint of a run, relative to its directory."""
@@ -50,22 +51,9 @@ def run_config(env: Any, algo: Mapping[str, Any], profile: Any, *, seed: int,
             "seed": int(seed), "eval_seed_offset": int(eval_seed_offset)}
 
 
-def _canonical(obj: Any) -> Any:
-    """Numbers as floats (``200`` and ``200.0`` alike), sorted keys: for hashing and comparing."""
-    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
-        return obj
-    if isinstance(obj, (int, float)):
-        return float(obj)
-    if isinstance(obj, Mapping):
-        return {str(k): _canonical(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
-    if isinstance(obj, (list, tuple)):
-        return [_canonical(v) for v in obj]
-    return repr(obj)
-
-
 def config_hash(cfg: Mapping[str, Any], n: int = 8) -> str:
     """First ``n`` hex digits of the SHA-256 of the canonical JSON of ``cfg``."""
-    text = json.dumps(_canonical(cfg), sort_keys=True, separators=(",", ":"))
+    text = json.dumps(canonical(cfg), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:n]
 
 
@@ -124,7 +112,7 @@ def first_difference(saved: Any, requested: Any, prefix: str = "") -> str | None
     Numbers compare as floats (``200`` equals ``200.0``); keys in sorted order; a key
     present on one side only is a difference.
     """
-    a, b = _canonical(saved), _canonical(requested)
+    a, b = canonical(saved), canonical(requested)
     if isinstance(a, dict) and isinstance(b, dict):
         for key in sorted(set(a) | set(b)):
             where = f"{prefix}.{key}" if prefix else key

@@ -35,7 +35,6 @@ import contextlib
 import copy
 import hashlib
 import json
-import math
 import os
 import platform
 import shutil
@@ -50,7 +49,7 @@ from omegaconf import DictConfig, OmegaConf
 from uavmec.analysis.results import RunRecord, make_record
 from uavmec.cli import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
-from uavmec.io import atomic_write_json
+from uavmec.io import atomic_write_json, canonical
 
 __all__ = [
     "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "KEY_VERSION",
@@ -84,20 +83,6 @@ if not OmegaConf.has_resolver("uavmec.path"):
 
 
 # ----------------------------------------------------------------------------- keys
-def canonical(obj: Any) -> Any:
-    """JSON-ready copy with every non-bool number as a float and tuples as lists."""
-    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
-        return obj
-    if isinstance(obj, (int, float)):
-        f = float(obj)
-        return f if math.isfinite(f) else repr(f)
-    if isinstance(obj, Mapping):
-        return {str(k): canonical(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
-    if isinstance(obj, (list, tuple)):
-        return [canonical(v) for v in obj]
-    raise TypeError(f"cannot hash a {type(obj).__name__} in a run config: {obj!r}")
-
-
 @dataclass(frozen=True)
 class RunSpec:
     """What determines one run's result (see the module docstring)."""
