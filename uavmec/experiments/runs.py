@@ -381,7 +381,11 @@ def cached_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None
                ) -> dict[str, Any] | None:
     """The summary of the job of ``cfg`` if its record exists (adding it to the asking
     experiment's index, as :func:`run_job` does for a cached job), else None."""
-    spec, store, experiment, info, summary = _job_context(cfg, overrides)
+    return _cached(*_job_context(cfg, overrides))
+
+
+def _cached(spec: RunSpec, store: ResultStore, experiment: str, info: dict[str, Any],
+            summary: dict[str, Any]) -> dict[str, Any] | None:
     rec = store.load(spec.key)
     if rec is None:
         return None
@@ -398,10 +402,11 @@ def run_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None) -> dict[
     checkpoint; the checkpoint is deleted once the record exists unless
     ``keep_checkpoints`` is true.
     """
-    done = cached_job(cfg, overrides=overrides)
+    context = _job_context(cfg, overrides)
+    done = _cached(*context)
     if done is not None:
         return done
-    spec, store, experiment, info, summary = _job_context(cfg, overrides)
+    spec, store, experiment, info, summary = context
     key = spec.key
 
     import torch

@@ -294,9 +294,9 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
         if hp["federation_init"] == "common":
             common_init_(loss.uav_actor_params)
             common_init_(loss.target_uav_actor_params)
-    if algo == "frl" and hp["federation_every"] is not None:
-        federation = Federation(num_agents=env_cfg.num_uavs, weight=hp["federation_weight"],
-                                every=int(hp["federation_every"]))
+        if hp["federation_every"] is not None:
+            federation = Federation(num_agents=env_cfg.num_uavs, weight=hp["federation_weight"],
+                                    every=int(hp["federation_every"]))
     learner = Learner(loss, critic_lr=hp["critic_lr"], actor_lr=hp["actor_lr"], tau=hp["tau"],
                       policy_delay=int(hp["policy_delay"]), federation=federation,
                       action_reg=float(hp["action_reg"]),

@@ -26,7 +26,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.envs.transforms import MultiStepTransform
 from torchrl.modules import AdditiveGaussianModule
 
-from uavmec.checkpoints import check_resume
+from uavmec.checkpoints import LEARNER_ENV_KEYS, check_resume
 from uavmec.cli import UsageError
 from uavmec.env.config import EnvConfig
 from uavmec.env.two_hop import TwoHopAoIEnv
@@ -34,14 +34,11 @@ from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_torch_save, atomic_write_json
 from uavmec.policies import make_heuristic
 from uavmec.policies.prior import with_prior
-from uavmec.run_dirs import run_config
+from uavmec.run_dirs import CHECKPOINT, run_config
 from uavmec.training.diagnostics import rollout_diagnostics
-from uavmec.checkpoints import LEARNER_ENV_KEYS
 from uavmec.training.learner import _COMMON, Learner, make_learner
 
 DEFAULT_GAMMA = float(_COMMON["gamma"])
-
-CHECKPOINT = Path("checkpoints") / "last.pt"
 
 
 LEARNING_KEYS: tuple[str, ...] = (
