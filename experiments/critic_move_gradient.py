@@ -12,28 +12,14 @@ import sys
 
 import torch
 torch.set_num_threads(1)
-from uavmec.env.config import EnvConfig
-from uavmec.training.learner import make_learner
+from uavmec.checkpoints import load_checkpoint, restore_learner
 from uavmec.policies import make_heuristic
 from uavmec.objectives.common import flat_joint_action
 import uavmec
 run = sys.argv[1]
-from omegaconf import OmegaConf
-
-from uavmec.training.loop import Profile, resolve_learning
-
-hcfg = OmegaConf.to_container(OmegaConf.load(f"outputs/learning/{run}/.hydra/config.yaml"),
-                              resolve=True)
-cfg = EnvConfig.from_dict(hcfg["env"])
-profile = Profile.from_dict(hcfg["profile"])
-algo = resolve_learning(hcfg["algo"], profile)
-name = algo.pop("name")
-from uavmec.checkpoints import LEARNER_ENV_KEYS
-for _k in LEARNER_ENV_KEYS:
-    algo.pop(_k, None)
-learner = make_learner(name, cfg, net=profile.net, tau=profile.tau, **algo)
-ck = torch.load(f"outputs/learning/{run}/checkpoints/last.pt", weights_only=False)
-learner.load_state_dict(ck["learner"])
+ck, run_cfg, _ = load_checkpoint(f"outputs/learning/{run}")
+learner, cfg = restore_learner(run_cfg, ck["learner"])
+name = run_cfg["algo"]["name"]
 loss = learner.loss
 env = uavmec.make_env(batch_size=(32,), seed=5)
 with torch.no_grad():

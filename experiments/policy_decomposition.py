@@ -14,25 +14,17 @@ import torch
 from tensordict.nn import TensorDictModuleBase
 
 from uavmec.env.config import EnvConfig
-from uavmec.checkpoints import LEARNER_ENV_KEYS
+from uavmec.checkpoints import load_checkpoint, restore_learner
 from uavmec.evaluation import evaluate_policy
 from uavmec.policies import make_heuristic
-from uavmec.training.learner import make_learner
-from uavmec.training.loop import Profile
 
 
 def load(run: str):
+    """(metrics.json, training env config, trained learner, run config) of ``outputs/learning/RUN``."""
+    ckpt, cfg, _ = load_checkpoint(f"outputs/learning/{run}")
+    learner, env_cfg = restore_learner(cfg, ckpt["learner"])
     m = json.load(open(f"outputs/learning/{run}/metrics.json"))
-    cfg = EnvConfig.from_dict(m["env"])
-    algo = dict(m["algo_config"])
-    name = algo.pop("name")
-    for k in LEARNER_ENV_KEYS:
-        algo.pop(k, None)
-    profile = Profile.from_dict(m["profile_config"])
-    learner = make_learner(name, cfg, net=profile.net, tau=profile.tau, **algo)
-    ck = torch.load(f"outputs/learning/{run}/checkpoints/last.pt", weights_only=False)
-    learner.load_state_dict(ck["learner"])
-    return m, cfg, learner, algo.get("prior", "none")
+    return m, env_cfg, learner, cfg
 
 
 def parts(cfg: EnvConfig) -> dict[str, slice]:
@@ -66,7 +58,8 @@ class Swap(TensorDictModuleBase):
 def main() -> None:
     torch.set_num_threads(1)
     for run in sys.argv[1:]:
-        m, cfg, learner, prior = load(run)
+        m, cfg, learner, _ = load(run)
+        prior = learner.prior
         greedy, pol = make_heuristic("greedy", cfg), learner.policy
         kw = {"episodes": m["eval_episodes"], "seed": m["eval_seed"], "prior": prior}
         out = {"run": run, "learned": evaluate_policy(pol, cfg, **kw)["aoi_bs"],

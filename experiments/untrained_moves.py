@@ -15,23 +15,17 @@ import torch
 sys.path.insert(0, "experiments")
 from policy_decomposition import Swap, load  # noqa: E402
 
-from uavmec.checkpoints import LEARNER_ENV_KEYS
+from uavmec.checkpoints import restore_learner  # noqa: E402
 from uavmec.evaluation import evaluate_policy  # noqa: E402
 from uavmec.policies import make_heuristic  # noqa: E402
-from uavmec.training.learner import make_learner  # noqa: E402
-from uavmec.training.loop import Profile  # noqa: E402
 
 
 def main() -> None:
     torch.set_num_threads(1)
     for run in sys.argv[1:]:
-        m, cfg, trained, prior = load(run)
-        algo = dict(m["algo_config"])
-        name = algo.pop("name")
-        for k in LEARNER_ENV_KEYS:
-            algo.pop(k, None)
-        profile = Profile.from_dict(m["profile_config"])
-        fresh = make_learner(name, cfg, net=profile.net, tau=profile.tau, seed=m["seed"], **algo)
+        m, cfg, trained, run_cfg = load(run)
+        prior = trained.prior
+        fresh, _ = restore_learner(run_cfg, None)   # the run's untrained learner
         greedy = make_heuristic("greedy", cfg)
         kw = {"episodes": m["eval_episodes"], "seed": m["eval_seed"], "prior": prior}
         out = {"run": run, "greedy": m["greedy_aoi_bs"], "learned": m["aoi_bs"],

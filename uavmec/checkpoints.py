@@ -87,11 +87,13 @@ def check_resume(ckpt: Mapping[str, Any], requested: Mapping[str, Any], path: Pa
                          "drop `resume=true` or pick another `run_dir`")
 
 
-def restore_learner(cfg: Mapping[str, Any], state: Mapping[str, Any], *, device: str = "cpu"):
+def restore_learner(cfg: Mapping[str, Any], state: Mapping[str, Any] | None, *,
+                    device: str = "cpu"):
     """The :class:`~uavmec.training.learner.Learner` of a run config with ``state`` loaded.
 
     Built exactly as :func:`uavmec.training.loop.train` builds it (same algo keys,
-    networks, τ and seed), so its deterministic policy is the trained one.
+    networks, τ and seed), so its deterministic policy is the trained one; with
+    ``state=None`` it is the run's untrained learner (its initialisation).
     """
     from uavmec.env.config import EnvConfig
     from uavmec.training.learner import make_learner
@@ -105,7 +107,8 @@ def restore_learner(cfg: Mapping[str, Any], state: Mapping[str, Any], *, device:
     try:
         learner = make_learner(name, env_cfg, net=dict(profile["net"]), tau=float(profile["tau"]),
                                seed=int(cfg["seed"]), device=device, **algo)
-        learner.load_state_dict(state)
+        if state is not None:
+            learner.load_state_dict(state)
     except (ValueError, RuntimeError, KeyError) as err:
         raise UsageError(f"`checkpoint`: its networks do not match its recorded config "
                          f"({str(err).splitlines()[0]})") from None
