@@ -22,6 +22,8 @@ FINISH_TOL = 1e-6
 
 UAV_REWARDS = ("voronoi", "team")
 """Valid values of ``uav_reward`` (SPEC §9)."""
+SHAPINGS = ("none", "coverage")
+"""Valid values of ``shaping`` (:mod:`uavmec.env.shaping`)."""
 
 
 class ConfigError(ValueError):
@@ -157,7 +159,6 @@ class EnvConfig:
         if not isinstance(self.uav_reward, str) or self.uav_reward not in UAV_REWARDS:
             raise ConfigError("uav_reward", f"must be one of {', '.join(UAV_REWARDS)}, "
                                             f"got {self.uav_reward!r}")
-        from uavmec.env.shaping import SHAPINGS
         if not isinstance(self.shaping, str) or self.shaping not in SHAPINGS:
             raise ConfigError("shaping", f"must be one of {', '.join(SHAPINGS)}, "
                                          f"got {self.shaping!r}")

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 from torch import Tensor
 
+from uavmec.env.config import SHAPINGS
 from uavmec.physics import horizontal_distance
 
-SHAPINGS: tuple[str, ...] = ("none", "coverage")
-"""Valid values of ``shaping``."""
+__all__ = ["SHAPINGS", "coverage_potential", "shaping_reward"]
 
 
 def coverage_potential(uav_xy: Tensor, dev_xy: Tensor, *, scale: float, radius_m: float) -> Tensor:
