@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 import torch
 from tensordict.nn import TensorDictModuleBase
@@ -20,29 +21,23 @@ from uavmec.env.config import EnvConfig
 from uavmec.evaluation import evaluate_policy
 from uavmec.policies import make_heuristic
 
+sys.path.insert(0, "experiments")
+from policy_decomposition import Swap  # noqa: E402
 
-class Mix(TensorDictModuleBase):
-    """UAV move (first 2 entries of each UAV action) from ``mover``; all else from ``rest``."""
 
-    in_keys = make_heuristic("greedy", EnvConfig()).in_keys
-    out_keys = [("uav", "action"), ("bs", "action")]
+class Hover(TensorDictModuleBase):
+    """Zero UAV actions (only its moves are used: hover where the UAV is)."""
 
-    def __init__(self, mover: TensorDictModuleBase | str, rest: TensorDictModuleBase) -> None:
+    in_keys = [("info", "uav_pos")]
+    out_keys = [("uav", "action")]
+
+    def __init__(self, cfg: EnvConfig) -> None:
         super().__init__()
-        self.mover, self.rest = mover, rest
+        self.dim = cfg.uav_action_dim
 
     def forward(self, td):
-        if isinstance(self.mover, str):
-            rest = self.rest(td.clone())
-            ua = rest["uav", "action"].clone()
-            ua[..., :2] = 0.0
-            td["uav", "action"], td["bs", "action"] = ua, rest["bs", "action"]
-            return td
-        move = self.mover(td.clone())["uav", "action"][..., :2]
-        rest = self.rest(td.clone())
-        ua = rest["uav", "action"].clone()
-        ua[..., :2] = move
-        td["uav", "action"], td["bs", "action"] = ua, rest["bs", "action"]
+        pos = td.get(("info", "uav_pos"))
+        td.set(("uav", "action"), pos.new_zeros(*pos.shape[:-1], self.dim))
         return td
 
 
@@ -57,7 +52,8 @@ def main() -> None:
     cfg = EnvConfig.from_dict({k: json.loads(v) if v[:1].isdigit() or v in ("true", "false")
                                else v for k, v in env.items()})
     h = {n: make_heuristic(n, cfg, seed=a.seed) for n in ("greedy", "static", "random")}
-    mixes = {f"{m}+{r}": Mix("hover" if m == "hover" else h[m], h[r])
+    h["hover"] = Hover(cfg)
+    mixes = {f"{m}+{r}": Swap(h[r], h[m], "move", cfg)
              for m in ("greedy", "static", "hover", "random") for r in ("greedy", "random")}
     for name, pol in mixes.items():
         h["random"]._gen = None

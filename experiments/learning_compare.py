@@ -11,6 +11,7 @@ verdict: "A better" / "B better" when the interval excludes 0, else
 from __future__ import annotations
 
 import json
+import sys
 import re
 from collections import defaultdict
 from pathlib import Path
@@ -45,7 +46,6 @@ def paired(a: list[float], b: list[float]) -> str:
 
 
 def main() -> None:
-    import sys
     prefix = sys.argv[sys.argv.index("--prefix") + 1] if "--prefix" in sys.argv else "final_"
     runs = load(prefix)
     print("| comparison | 1 − AoI_first / AoI_second (BS), mean [95 % CI] |")

@@ -44,7 +44,8 @@ class Swap(TensorDictModuleBase):
         self.base, self.donor, self.part, self.sl = base, donor, part, parts(cfg)
 
     def forward(self, td):
-        a, b = self.base(td.clone()), self.donor(td.clone())
+        b = self.donor(td.clone())   # donor first: a random donor draws before a random base
+        a = self.base(td.clone())
         ua, ba = a["uav", "action"].clone(), a["bs", "action"].clone()
         if self.part == "bs":
             ba = b["bs", "action"]
