@@ -11,8 +11,8 @@ verdict: "A better" / "B better" when the interval excludes 0, else
 from __future__ import annotations
 
 import json
-import sys
 import re
+import sys
 from collections import defaultdict
 from pathlib import Path
 
