@@ -114,7 +114,7 @@ def test_reward_centring_shifts_targets_by_the_running_mean() -> None:
 
 # ------------------------------------------------------------------ the greedy prior
 @pytest.mark.parametrize("algo", ["frl", "maddpg"])
-@pytest.mark.parametrize("score_head", ["mlp", "shared"])
+@pytest.mark.parametrize("score_head", ["mlp", "shared", "cell"])
 def test_fresh_residual_policy_is_exactly_greedy(algo: str, score_head: str) -> None:
     cfg = EnvConfig()
     learner = make_learner(algo, cfg, net=NET, seed=3, prior="greedy", score_head=score_head)
@@ -168,9 +168,10 @@ def test_learn_needs_a_prior_and_names_valid_parts() -> None:
 
 
 # ------------------------------------------------------------------ shared score head
-def test_shared_score_head_is_permutation_equivariant() -> None:
+@pytest.mark.parametrize("score_head", ["shared", "cell"])
+def test_shared_score_head_is_permutation_equivariant(score_head: str) -> None:
     cfg = EnvConfig(num_uavs=2, num_devices=6, hop2_subcarriers=2)
-    uav_actor, _ = make_actors(cfg, net=NET, score_head="shared")
+    uav_actor, _ = make_actors(cfg, net=NET, score_head=score_head)
     env = uavmec.make_env(batch_size=(3,), seed=5, num_uavs=2, num_devices=6, hop2_subcarriers=2)
     obs = env.reset()["uav", "observation"]
     perm = torch.tensor([3, 0, 5, 1, 4, 2])
@@ -393,3 +394,28 @@ def test_cell_move_head_steps_toward_a_device_of_its_own_cell() -> None:
     torch.testing.assert_close(cos, torch.ones(2), atol=1e-5, rtol=0)
     with pytest.raises(ValueError, match="score_head=shared"):
         make_actors(cfg, net=NET, move_head="cell")
+
+
+def test_cell_score_head_reads_own_cell_membership() -> None:
+    """score_head=cell: with the head reduced to one weight on the in-cell feature, a UAV's
+    score is higher exactly for the devices of its own Voronoi cell (SPEC §4 tie rule aside)."""
+    from uavmec.models.actors import SharedScoreUavNet, own_cell
+    from uavmec.physics import nearest_uav
+    cfg = EnvConfig()
+    env = uavmec.make_env(batch_size=(4,), seed=3)
+    td = env.reset()
+    obs = td["uav", "observation"]
+    net = SharedScoreUavNet(cfg, hidden=(8,), activation=torch.nn.Identity, head_hidden=1,
+                            cell_score=True)
+    with torch.no_grad():
+        net.head_in.weight.zero_()
+        net.head_in.bias.zero_()
+        net.head_in.weight[:, 8, 0] = 1.0      # the 9th device feature: in my cell
+        net.head_out.weight.fill_(2.0)
+        net.head_out.bias.fill_(-1.0)
+        scores = net(obs)[..., 2:2 + cfg.num_devices]
+    near = nearest_uav(td["info", "uav_pos"], td["info", "dev_pos"])
+    mine = near.unsqueeze(-2) == torch.arange(cfg.num_uavs).unsqueeze(-1)
+    assert torch.equal(own_cell(obs, uav_device_features(obs, cfg.num_devices),
+                                cfg.num_devices, cfg.num_uavs), mine)
+    torch.testing.assert_close(scores, torch.where(mine, 1.0, -1.0), rtol=0, atol=1e-6)

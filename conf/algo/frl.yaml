@@ -24,8 +24,8 @@ critic_arch: null         # mlp | device (decomposed over devices: one shared pe
 critic_afterstate: null   # critics see the state after the move's deterministic part (afterstate), moves zeroed
 target_update: null       # actor (soft-update targets after each actor step) | critic (after each critic step)
 critic_warmup: null       # critic updates before the first actor update
-score_head: null          # mlp (K score outputs) | shared (one per-device head, permutation-equivariant)
-move_head: null           # mlp | attend (with score_head=shared: move toward a learned soft choice of devices)
+score_head: null          # mlp (K score outputs) | shared (one per-device head, permutation-equivariant) | cell (shared + "in my Voronoi cell" feature)
+move_head: null           # mlp | attend | cell (with score_head=shared|cell: move toward a learned soft choice of devices, all or own cell)
 prior: null               # none | greedy | static: residual policy on that heuristic
 prior_scale: null         # β: the residual's range, a = clip(a_prior + β·tanh(f(o)), ±1)
 learn: null               # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)

@@ -174,9 +174,10 @@ class SharedScoreUavNet(nn.Module):
     def __init__(self, env_cfg: EnvConfig, *, hidden: tuple[int, ...],
                  activation: type[nn.Module], head_hidden: int = 32,
                  layernorm: bool = False, attend_move: bool = False, cell_move: bool = False,
-                 device: torch.device | str | None = None) -> None:
+                 cell_score: bool = False, device: torch.device | str | None = None) -> None:
         super().__init__()
         self.cell_move = cell_move
+        self.cell_score = cell_score
         attend_move = attend_move or cell_move
         self.k = env_cfg.num_devices
         self.m = env_cfg.num_uavs
@@ -184,7 +185,8 @@ class SharedScoreUavNet(nn.Module):
         self.trunk = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=self.n_rest,
                                 n_agents=self.m, hidden=hidden, activation=activation,
                                 layernorm=layernorm, device=device)
-        n_feat = 8 + 8 + (env_cfg.uav_obs_dim - 8 * self.k)
+        n_dev = 8 + int(cell_score)
+        n_feat = n_dev + n_dev + (env_cfg.uav_obs_dim - 8 * self.k)
         self.head_in = PerAgentLinear(self.m, n_feat, head_hidden, device=device)
         self.head_act = activation()
         self.head_out = PerAgentLinear(self.m, head_hidden, 1, device=device)
@@ -205,6 +207,10 @@ class SharedScoreUavNet(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         rest = self.trunk(obs)                                   # [*, M, A_U − K]
         feats = uav_device_features(obs, self.k)                 # [*, M, K, 8]
+        cell = (own_cell(obs, feats, self.k, self.m)
+                if self.cell_move or self.cell_score else None)  # [*, M, K]
+        if self.cell_score:
+            feats = torch.cat([feats, cell.unsqueeze(-1).to(feats.dtype)], -1)  # [*, M, K, 9]
         # context shared by all devices, invariant to their order: the mean device
         # features and the UAV's own (non-device) entries
         ctx = torch.cat([feats.mean(-2), obs[..., 8 * self.k:]], -1)
@@ -215,7 +221,7 @@ class SharedScoreUavNet(nn.Module):
         if self.attend_move:
             logits = self.move_out(self.head_act(self.move_in(x))).squeeze(-1)   # [*, M, K]
             if self.cell_move:
-                logits = logits.masked_fill(~own_cell(obs, feats, self.k, self.m), -1e4)
+                logits = logits.masked_fill(~cell, -1e4)
             weights = torch.softmax(logits, -1)
             toward = (weights.unsqueeze(-1) * feats[..., 2:4]).sum(-2)          # [*, M, 2]
             # a direction of length ≤ 1, ∝ distance within one step D (soft-normalised)
@@ -305,8 +311,9 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
     """μ_m(o_m) for all M UAVs: ``("uav","observation") [*,M,O_U] -> ("uav","action") [*,M,A_U]``.
 
     Args:
-        score_head: ``"mlp"`` (K score outputs of the MLP) or ``"shared"``
-            (:class:`SharedScoreUavNet`).
+        score_head: ``"mlp"`` (K score outputs of the MLP), ``"shared"``
+            (:class:`SharedScoreUavNet`) or ``"cell"`` (shared, each device's features
+            also saying whether it lies in the UAV's own Voronoi cell).
         move_head: ``"mlp"``, ``"attend"`` or ``"cell"`` (with ``score_head="shared"``: the
             move attends over all devices, or over the UAV's Voronoi cell; see
             :class:`SharedScoreUavNet`).
@@ -321,20 +328,21 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
     """
     if move_head not in ("mlp", "attend", "cell"):
         raise ValueError(f"move_head must be mlp, attend or cell, got {move_head!r}")
-    if move_head in ("attend", "cell") and score_head != "shared":
-        raise ValueError(f"move_head={move_head} needs score_head=shared (both are per-device "
+    if move_head in ("attend", "cell") and score_head not in ("shared", "cell"):
+        raise ValueError(f"move_head={move_head} needs score_head=shared or cell (per-device "
                          f"heads)")
     if score_head == "mlp":
         body: nn.Module = _multi_mlp(n_in=env_cfg.uav_obs_dim, n_out=env_cfg.uav_action_dim,
                                      n_agents=env_cfg.num_uavs, hidden=net.actor_hidden,
                                      activation=net.activation_class, device=device)
-    elif score_head == "shared":
+    elif score_head in ("shared", "cell"):
         body = SharedScoreUavNet(env_cfg, hidden=net.actor_hidden,
                                  activation=net.activation_class,
                                  attend_move=move_head == "attend",
-                                 cell_move=move_head == "cell", device=device)
+                                 cell_move=move_head == "cell",
+                                 cell_score=score_head == "cell", device=device)
     else:
-        raise ValueError(f"score_head must be mlp or shared, got {score_head!r}")
+        raise ValueError(f"score_head must be mlp, shared or cell, got {score_head!r}")
     residual = prior != "none"
     module = ActionHead(body, residual=residual, scale=prior_scale,
                         mask=None if mask is None else mask.to(device))
