@@ -10,7 +10,9 @@ one slot of age (so the order between devices of different age is greedy's):
 
 * ``nearest``: prefer the nearer UAV (higher rate, shorter upload);
 * ``least_loaded``: prefer the UAV with the fewer stage-1 cycles queued;
-* ``own_cell``: a UAV scores only devices of its own Voronoi cell (others −1).
+* ``own_cell``: a UAV scores only devices of its own Voronoi cell (others −1);
+* ``cell_bonus_C``: own-cell scores +C/2, others −C/2, clipped to [−1, 1] — what a
+  residual ``β·tanh(·)`` on greedy's scores with β = C/2 can express at most.
 
 Prints one JSON line per (variant, seed) on the evaluation episodes of a
 training run of that seed (eval seed S + 1000003), plus the mean over seeds.
@@ -60,6 +62,11 @@ class GreedyVariant(GreedyPolicy):
             near = nearest_uav(uav_xy, dev_xy)
             mine = near.unsqueeze(-2) == torch.arange(c.num_uavs).unsqueeze(-1)
             scores = torch.where(mine, scores, torch.full_like(scores, -1.0))
+        elif self.rule.startswith("cell_bonus_"):
+            bonus = float(self.rule.removeprefix("cell_bonus_")) / 2
+            near = nearest_uav(uav_xy, dev_xy)
+            mine = near.unsqueeze(-2) == torch.arange(c.num_uavs).unsqueeze(-1)
+            scores = (scores + torch.where(mine, bonus, -bonus)).clamp(-1.0, 1.0)
         else:
             raise ValueError(self.rule)
         act[..., 2:2 + c.num_devices] = scores

@@ -309,8 +309,9 @@ def _permute_devices_state(cfg: EnvConfig, state: torch.Tensor, perm: torch.Tens
     return torch.cat(blocks, -1)
 
 
+@pytest.mark.parametrize("select", [False, True])
 @pytest.mark.parametrize("weighting", ["mean", "voronoi"])
-def test_device_critic_is_invariant_to_the_device_order(weighting: str) -> None:
+def test_device_critic_is_invariant_to_the_device_order(weighting: str, select: bool) -> None:
     from uavmec.models.device_critic import DeviceCritic
 
     cfg = EnvConfig(num_uavs=3, num_devices=5, hop2_subcarriers=2)
@@ -318,7 +319,7 @@ def test_device_critic_is_invariant_to_the_device_order(weighting: str) -> None:
     with torch.no_grad():
         td = env.rollout(7, make_heuristic("random", cfg, seed=2))[:, -1]
     critic = DeviceCritic(cfg, n_agents=3, hidden=(16, 16), activation=torch.nn.ReLU,
-                          weighting=weighting)
+                          weighting=weighting, select=select)
     state = td["state"].unsqueeze(-2).expand(4, 3, -1)
     joint = torch.cat([td["uav", "action"].flatten(-2), td["bs", "action"].flatten(-2)], -1)
     joint = joint.unsqueeze(-2).expand(4, 3, -1)
@@ -338,9 +339,29 @@ def test_device_critic_is_invariant_to_the_device_order(weighting: str) -> None:
     assert not torch.allclose(critic(_permute_devices_state(cfg, state, perm), joint_m), q_p)
 
 
+def test_soft_selection_by_hand() -> None:
+    """Two UAVs, two devices. Device 0: both in range, equal scores -> each UAV takes it with
+    probability ½; device 1: only UAV 1 in range -> UAV 1, whatever the scores."""
+    from uavmec.models.device_critic import SELECT_TEMPERATURE, soft_selection
+    score = torch.tensor([[0.5, 1.0], [0.5, -1.0]])          # [M=2, K=2]
+    cov = torch.tensor([[1.0, 0.0], [1.0, 1.0]])
+    dist = torch.tensor([[0.1, 0.5], [0.3, 0.2]])
+    stage0 = torch.tensor([1.0, 1.0])
+    out = soft_selection(score, cov, dist, stage0)           # [K, 3]
+    # device 0: p = (½, ½); UAV 0 is its nearest; loads: UAV 0 takes ½ device, UAV 1 takes 1½
+    torch.testing.assert_close(out[0], torch.tensor([0.2, 0.5, 0.5 * 0.5 + 0.5 * 1.5]))
+    torch.testing.assert_close(out[1], torch.tensor([0.2, 1.0, 1.5]), atol=1e-4, rtol=0)
+    # a score gap of one temperature on device 0 tilts it by the logistic of 1
+    score2 = score.clone()
+    score2[0, 0] += SELECT_TEMPERATURE
+    p0 = torch.sigmoid(torch.tensor(1.0))
+    torch.testing.assert_close(soft_selection(score2, cov, dist, stage0)[0, 1], p0)
+
+
+@pytest.mark.parametrize("arch", ["device", "device_select"])
 @pytest.mark.parametrize("algo", ["frl", "maddpg"])
-def test_device_critics_train_and_pass_gradient_to_every_actor(algo: str) -> None:
-    learner = make_learner(algo, CFG, net=NET, seed=0, critic_arch="device", policy_delay=1)
+def test_device_critics_train_and_pass_gradient_to_every_actor(algo: str, arch: str) -> None:
+    learner = make_learner(algo, CFG, net=NET, seed=0, critic_arch=arch, policy_delay=1)
     batch = fake_batch(CFG, 8, generator=torch.Generator().manual_seed(0))
     logs = [learner.update(batch.clone()) for _ in range(2)]
     assert all(math.isfinite(v) for log in logs for v in log.values())

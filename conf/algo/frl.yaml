@@ -20,7 +20,7 @@ n_step: null              # n-step returns (TorchRL MultiStepTransform); 1 = TD(
 reward_centering: null    # subtract a running mean reward from the TD targets
 critic_layernorm: null    # LayerNorm after every hidden layer of every critic
 critic_move_features: null  # critics also see distances/coverage after this slot's move (differentiable in the move)
-critic_arch: null         # mlp | device (decomposed over devices: one shared per-device value head)
+critic_arch: null         # mlp | device (decomposed over devices: one shared per-device value head) | device_select (+ soft hop-1 selection features)
 critic_afterstate: null   # critics see the state after the move's deterministic part (afterstate), moves zeroed
 target_update: null       # actor (soft-update targets after each actor step) | critic (after each critic step)
 critic_warmup: null       # critic updates before the first actor update

@@ -60,8 +60,9 @@ def _multi_mlp(*, n_in: int, n_agents: int, hidden: tuple[int, ...], net: Networ
     )
 
 
-CRITIC_ARCHS: tuple[str, ...] = ("mlp", "device")
-"""``algo.critic_arch``: an MLP on the flat input, or decomposed over devices."""
+CRITIC_ARCHS: tuple[str, ...] = ("mlp", "device", "device_select")
+"""``algo.critic_arch``: an MLP on the flat input, or decomposed over devices (``device_select``:
+plus the soft hop-1 selection features, :mod:`uavmec.models.device_critic`)."""
 
 
 def _device_hidden(net: NetworkConfig) -> tuple[int, ...]:
@@ -80,11 +81,12 @@ def make_central_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
     n_agents = _group_sizes(env_cfg)[group][0]
     keys = {"in_keys": [(group, "critic_state"), (group, "joint_action")],
             "out_keys": [(group, "state_action_value")]}
-    if arch == "device":
+    if arch in ("device", "device_select"):
         weighting = "voronoi" if group == "uav" and env_cfg.uav_reward == "voronoi" else "mean"
         return TensorDictModule(DeviceCritic(env_cfg, n_agents=n_agents, hidden=_device_hidden(net),
                                              activation=net.activation_class, weighting=weighting,
-                                             device=device), **keys)
+                                             select=arch == "device_select", device=device),
+                                **keys)
     extra = global_feature_dim(env_cfg) if move_features else 0
     module = _multi_mlp(n_in=env_cfg.state_dim + joint_action_dim(env_cfg) + extra,
                         n_agents=n_agents, hidden=net.global_critic_hidden, net=net,
@@ -106,7 +108,7 @@ def make_local_critic(env_cfg: EnvConfig, group: str, *, net: NetworkConfig,
     :func:`~uavmec.models.move_features.local_move_features`.
     """
     n_agents, obs_dim, act_dim = _group_sizes(env_cfg)[group]
-    if arch == "device" and group == "uav":
+    if arch in ("device", "device_select") and group == "uav":
         return TensorDictModule(LocalDeviceCritic(env_cfg, hidden=_device_hidden(net),
                                                   activation=net.activation_class, device=device),
                                 in_keys=[(group, "observation"), (group, "action")],
@@ -129,10 +131,10 @@ def make_global_critic(env_cfg: EnvConfig, *, net: NetworkConfig,
                        layernorm: bool = False, move_features: bool = False,
                        afterstate: bool = False, arch: str = "mlp") -> TensorDictModule:
     """FRL ``Q^g(s, a_all)``, one network; call twice for twin critics."""
-    if arch == "device":
+    if arch in ("device", "device_select"):
         return TensorDictModule(DeviceCritic(env_cfg, n_agents=1, hidden=_device_hidden(net),
                                              activation=net.activation_class, rows=False,
-                                             device=device),
+                                             select=arch == "device_select", device=device),
                                 in_keys=["state", "joint_action"], out_keys=["global_value"])
     extra = global_feature_dim(env_cfg) if move_features else 0
     module = MLP(in_features=env_cfg.state_dim + joint_action_dim(env_cfg) + extra, out_features=1,

@@ -20,6 +20,16 @@ context, the UAVs' distance to their nearest other UAV after the move
 (BS and ``team`` rewards), or UAV i's soft Voronoi membership after the move
 (``voronoi``).
 
+``critic_arch=device_select`` adds, per device, what the hop-1 matching will make
+of the scores (the "realised selection" of SPEC §10b, softened): with
+``p_{m,k} = softmax_m(score_{m,k}/T + log cov_{m,k})`` the probability that UAV m
+takes device k (T = :data:`SELECT_TEMPERATURE` action units; only UAVs in range
+after the move count), the expected distance of the taking UAV, the probability
+that it is the device's nearest UAV, and the expected number of stage-0 devices
+the taking UAV is given (its hop-1 load). Under equal scores the matching gives a
+device to the lowest-index UAV in range (SPEC §4); these features let the critic
+value *which* UAV takes a device, and pass that value's gradient to the scores.
+
 Each agent's critic has its own parameters (:class:`~uavmec.models.actors.PerAgentLinear`
 over the agent rows), as MADDPG requires; FRL's global critic is one row.
 """
@@ -35,6 +45,9 @@ from uavmec.models.actors import PerAgentLinear
 from uavmec.models.move_features import hop1_rate_fraction, soft_coverage, step_of
 
 
+SELECT_TEMPERATURE = 0.1
+"""Temperature (action units) of the soft hop-1 selection of ``critic_arch=device_select``."""
+
 COVER_WIDTH_M = 10.0
 """Width (m) of the soft "covered by any UAV" feature: its gradient reaches ≈ 3 widths."""
 
@@ -49,8 +62,22 @@ def _per_agent_mlp(n_agents: int, n_in: int, hidden: tuple[int, ...],
     return nn.Sequential(*layers)
 
 
-def device_features(cfg: EnvConfig, state: Tensor, joint: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-    """``(x [*, K, F], context [*, C], dist [*, M, K])`` of a global state and joint action."""
+def soft_selection(score: Tensor, cov: Tensor, dist: Tensor, stage0: Tensor) -> Tensor:
+    """``[*, K, 3]``: expected distance of the UAV that takes each device, the probability it
+    is the device's nearest UAV, and its expected stage-0 load (devices), under
+    ``p_{m,k} = softmax_m(score/T + log cov)`` (module docstring). Inputs ``[*, M, K]`` and
+    ``stage0 [*, K]`` (1 = the device's task is in upload)."""
+    logits = score / SELECT_TEMPERATURE + torch.log(cov.clamp_min(1e-30))   # out of range: ≈ −69
+    p = torch.softmax(logits, dim=-2)                                      # [*, M, K]
+    nearest = (dist <= dist.amin(-2, keepdim=True)).to(p.dtype)
+    load = (p * stage0.unsqueeze(-2)).sum(-1, keepdim=True)               # [*, M, 1]
+    return torch.stack([(p * dist).sum(-2), (p * nearest).sum(-2), (p * load).sum(-2)], dim=-1)
+
+
+def device_features(cfg: EnvConfig, state: Tensor, joint: Tensor, *, select: bool = False
+                    ) -> tuple[Tensor, Tensor, Tensor]:
+    """``(x [*, K, F], context [*, C], dist [*, M, K])`` of a global state and joint action;
+    ``select``: also the soft hop-1 selection features (:func:`soft_selection`)."""
     m, k, l_ = cfg.num_uavs, cfg.num_devices, cfg.hop2_subcarriers
     a_u = cfg.uav_action_dim
     aoi_u, aoi_b = state[..., :k], state[..., k:2 * k]
@@ -83,6 +110,8 @@ def device_features(cfg: EnvConfig, state: Tensor, joint: Tensor) -> tuple[Tenso
                    frac.unsqueeze(-1), owner.transpose(-1, -2), dist.transpose(-1, -2),
                    cov.transpose(-1, -2), score.transpose(-1, -2), centred.transpose(-1, -2),
                    owned, ctx.unsqueeze(-2).expand(*ctx.shape[:-1], k, ctx.shape[-1])], dim=-1)
+    if select:
+        x = torch.cat([x, soft_selection(score, cov, dist, stage[..., 0, :])], dim=-1)
     # context of the global term: UAV spacing after the move and the hop-2/backlog block
     pair = torch.linalg.vector_norm(nxt.unsqueeze(-2) - nxt.unsqueeze(-3), dim=-1)
     pair = pair + torch.eye(m, dtype=pair.dtype, device=pair.device) * 10.0
@@ -91,10 +120,10 @@ def device_features(cfg: EnvConfig, state: Tensor, joint: Tensor) -> tuple[Tenso
     return x, g_in, dist
 
 
-def device_feature_dims(cfg: EnvConfig) -> tuple[int, int]:
+def device_feature_dims(cfg: EnvConfig, *, select: bool = False) -> tuple[int, int]:
     """``(F, C)``: per-device feature size and the global term's input size."""
     m, l_ = cfg.num_uavs, cfg.hop2_subcarriers
-    return 21 + 5 * m, 7 + m + 2 * m * l_ + 3 * m + 1
+    return 21 + 5 * m + 3 * int(select), 7 + m + 2 * m * l_ + 3 * m + 1
 
 
 class DeviceCritic(nn.Module):
@@ -110,21 +139,22 @@ class DeviceCritic(nn.Module):
 
     def __init__(self, cfg: EnvConfig, *, n_agents: int, hidden: tuple[int, ...],
                  activation: type[nn.Module], weighting: str = "mean", rows: bool = True,
-                 device=None) -> None:
+                 select: bool = False, device=None) -> None:
         super().__init__()
         if weighting not in ("mean", "voronoi"):
             raise ValueError(f"weighting must be mean or voronoi, got {weighting!r}")
         self.cfg = cfg
         self.rows = rows
         self.weighting = weighting
-        f, c = device_feature_dims(cfg)
+        self.select = select
+        f, c = device_feature_dims(cfg, select=select)
         self.q = _per_agent_mlp(n_agents, f, hidden, activation, device)
         self.g = _per_agent_mlp(n_agents, c, hidden[-1:], activation, device)
 
     def forward(self, state: Tensor, joint: Tensor) -> Tensor:
         if not self.rows:
             state, joint = state.unsqueeze(-2), joint.unsqueeze(-2)
-        x, g_in, dist = device_features(self.cfg, state, joint)   # [*, n, K, F], [*, n, C]
+        x, g_in, dist = device_features(self.cfg, state, joint, select=self.select)
         q = self.q(x).squeeze(-1)                                  # [*, n, K]
         if self.weighting == "voronoi":
             scale = self.cfg.max_step_m / self.cfg.area_m

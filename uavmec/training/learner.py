@@ -29,6 +29,7 @@ from torchrl.objectives import SoftUpdate
 
 from uavmec.env.config import EnvConfig
 from uavmec.models import NetworkConfig
+from uavmec.models.critics import CRITIC_ARCHS
 from uavmec.objectives import FRLLoss, MADDPGLoss, TwoGroupLoss
 from uavmec.objectives.federation import Federation
 
@@ -259,8 +260,9 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
             raise ValueError(f"{key} must be an integer ≥ 0 (iterations), got {hp[key]!r}")
     if not 0.0 < float(hp["prior_scale"]) <= 2.0:
         raise ValueError(f"prior_scale must be in (0, 2], got {hp['prior_scale']}")
-    if hp["critic_arch"] not in ("mlp", "device"):
-        raise ValueError(f"critic_arch must be mlp or device, got {hp['critic_arch']!r}")
+    if hp["critic_arch"] not in CRITIC_ARCHS:
+        raise ValueError(f"critic_arch must be one of {', '.join(CRITIC_ARCHS)}, got "
+                         f"{hp['critic_arch']!r}")
     actor_options = {"score_head": hp["score_head"], "move_head": hp["move_head"],
                      "prior": hp["prior"],
                      "prior_scale": float(hp["prior_scale"]), "learn": hp["learn"]}
