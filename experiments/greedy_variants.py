@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 import torch
 from tensordict import TensorDictBase
@@ -79,8 +80,10 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--episodes", type=int, default=16)
     ap.add_argument("--rules", nargs="+", default=["greedy", "nearest", "least_loaded", "own_cell"])
-    ap.add_argument("overrides", nargs="*")
-    a = ap.parse_args()
+    argv = sys.argv[1:]
+    overrides = [x for x in argv if x.startswith("env.") and "=" in x]
+    a = ap.parse_args([x for x in argv if x not in overrides])
+    a.overrides = overrides
     torch.set_num_threads(1)
     env = {k.removeprefix("env."): v for k, v in (o.split("=", 1) for o in a.overrides)}
     cfg = EnvConfig.from_dict({k: json.loads(v) if v[:1].isdigit() or v in ("true", "false")
