@@ -228,6 +228,29 @@ def test_profile_learning_fills_null_algo_keys_only() -> None:
     assert math.isfinite(profile.tau)
 
 
+def test_profile_prior_learning_applies_only_to_runs_with_a_prior() -> None:
+    base = {"name": "x", "net": {}, "num_envs": 1, "steps_per_iter": 1, "iterations": 1,
+            "warmup_iters": 0, "updates_per_iter": 1, "batch_size": 1, "buffer_size": 1,
+            "tau": 0.1, "noise": {"sigma_init": 0.1, "sigma_end": 0.0}, "eval_every": 1,
+            "eval_episodes": 1, "checkpoint_every": 1,
+            "learning": {"n_step": 5, "score_head": "shared"},
+            "prior_learning": {"learn": ["score"], "actor_lr": 1e-3, "score_head": "cell"}}
+    profile = Profile.from_dict(base)
+    plain = {"name": "maddpg", "prior": None, "learn": None, "actor_lr": None, "score_head": None}
+    assert resolve_learning(plain, profile) == {"name": "maddpg", "n_step": 5,
+                                                "score_head": "shared"}
+    with_prior = resolve_learning({**plain, "prior": "greedy"}, profile)
+    assert with_prior == {"name": "maddpg", "prior": "greedy", "n_step": 5, "score_head": "cell",
+                          "learn": ["score"], "actor_lr": 1e-3}
+    # an explicit algo key still wins over prior_learning
+    explicit = resolve_learning({**plain, "prior": "greedy", "learn": ["move"]}, profile)
+    assert explicit["learn"] == ["move"] and explicit["actor_lr"] == 1e-3
+    with pytest.raises(Exception, match="profile.prior_learning.lr"):
+        Profile.from_dict({**base, "prior_learning": {"lr": 1e-3}})
+    with pytest.raises(Exception, match="profile.prior_learning.prior"):
+        Profile.from_dict({**base, "prior_learning": {"prior": "greedy"}})
+
+
 # ------------------------------------------------------------------ critic move features
 def test_move_features_follow_the_geometry_by_hand() -> None:
     """One UAV at (100, 100) moving +x by a full step D = 2 m; a device at (150, 100)."""

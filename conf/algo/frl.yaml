@@ -2,7 +2,7 @@
 name: frl
 gamma: null               # discount per slot; null = profile.learning.gamma (0.99 if unset)
 critic_lr: 1.0e-3
-actor_lr: 1.0e-4
+actor_lr: null            # null = the profile's (profile.learning / prior_learning), else 1e-4
 policy_delay: 2           # d: critic updates per actor update
 federation_every: 10      # E_f actor updates per aggregation round; null = never
 federation_weight: 0.5    # w = Ω_mm; 1 = no federation, 1/M = full averaging

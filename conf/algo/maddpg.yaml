@@ -2,7 +2,7 @@
 name: maddpg
 gamma: null               # discount per slot; null = profile.learning.gamma (0.99 if unset)
 critic_lr: 1.0e-3
-actor_lr: 1.0e-4
+actor_lr: null            # null = the profile's (profile.learning / prior_learning), else 1e-4
 policy_delay: 1
 max_grad_norm: null
 action_reg: null         # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off

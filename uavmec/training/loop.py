@@ -42,7 +42,7 @@ DEFAULT_GAMMA = float(_COMMON["gamma"])
 
 
 LEARNING_KEYS: tuple[str, ...] = (
-    "uav_reward", "gamma", "action_reg", "n_step", "reward_centering", "critic_layernorm",
+    "uav_reward", "gamma", "actor_lr", "action_reg", "n_step", "reward_centering", "critic_layernorm",
     "critic_move_features", "critic_afterstate", "critic_arch", "target_update",
     "critic_warmup", "score_head", "move_head", "prior", "prior_scale", "learn", "prefill_greedy",
     "prefill_random", "shaping", "shaping_scale")
@@ -81,18 +81,24 @@ def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfi
 
 
 def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
-    """``algo`` with every ``null`` learning option filled from ``profile.learning``.
+    """``algo`` with every ``null`` learning option filled from the profile.
 
-    An explicit ``algo.<key>`` wins; a key neither sets is dropped, so the
-    learner's paper default (option off) applies.
+    An explicit ``algo.<key>`` wins; then, for a run with a prior (``algo.prior`` or
+    ``profile.learning.prior`` not ``none``), ``profile.prior_learning``; then
+    ``profile.learning``. A key none of them sets is dropped, so the learner's paper
+    default (option off) applies.
     """
     out = dict(algo)
     own = ALGO_LEARNING_KEYS.get(str(out.get("name")), ())
+    learning = dict(profile.learning or {})
+    prior = out.get("prior") if out.get("prior") is not None else learning.get("prior")
+    if prior not in (None, "none"):
+        learning.update({k: v for k, v in (profile.prior_learning or {}).items() if v is not None})
     for key in (*LEARNING_KEYS, *own):
         if out.get(key) is None:
             out.pop(key, None)
-            if (profile.learning or {}).get(key) is not None:
-                out[key] = profile.learning[key]
+            if learning.get(key) is not None:
+                out[key] = learning[key]
     return out
 
 
@@ -116,6 +122,9 @@ class Profile:
     checkpoint_every: int
     learning: dict[str, Any] = dataclasses.field(default_factory=dict)
     """SPEC §10b options this profile picks for every algorithm (keys of :data:`LEARNING_KEYS`)."""
+    prior_learning: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """Options that replace ``learning``'s in runs with a heuristic prior (``algo.prior``),
+    e.g. what the residual learns (``learn``) and its learning rate (``actor_lr``)."""
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> "Profile":
@@ -124,7 +133,7 @@ class Profile:
         if unknown:
             raise UsageError(f"`profile.{unknown[0]}` is not a profile key; valid keys: "
                              f"{', '.join(sorted(names))}")
-        missing = sorted(names - set(values) - {"learning"})
+        missing = sorted(names - set(values) - {"learning", "prior_learning"})
         if missing:
             raise UsageError(f"`profile.{missing[0]}` is missing")
         p = cls(**dict(values))
@@ -144,10 +153,14 @@ class Profile:
         if not 0.0 < float(self.tau) <= 1.0:
             raise UsageError(f"`profile.tau` must be in (0, 1], got {self.tau}")
         allowed = set(LEARNING_KEYS).union(*ALGO_LEARNING_KEYS.values())
-        unknown = sorted(set(self.learning or {}) - allowed)
-        if unknown:
-            raise UsageError(f"`profile.learning.{unknown[0]}` is not a learning option; valid: "
-                             f"{', '.join(LEARNING_KEYS)}")
+        for block in ("learning", "prior_learning"):
+            unknown = sorted(set(getattr(self, block) or {}) - allowed)
+            if unknown:
+                raise UsageError(f"`profile.{block}.{unknown[0]}` is not a learning option; "
+                                 f"valid: {', '.join(LEARNING_KEYS)}")
+        if "prior" in (self.prior_learning or {}):
+            raise UsageError("`profile.prior_learning.prior`: the prior is chosen by `algo.prior` "
+                             "or `profile.learning.prior`; prior_learning applies once one is set")
         s0, s1 = float(self.noise.get("sigma_init", -1)), float(self.noise.get("sigma_end", -1))
         if not (0.0 <= s1 <= s0):
             raise UsageError(f"`profile.noise` needs 0 ≤ sigma_end ≤ sigma_init, got {self.noise}")
