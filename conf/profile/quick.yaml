@@ -30,3 +30,12 @@ learning:
   prefill_greedy: 10
   prefill_random: 5
   use_local_critics: false  # FRL only: its local critics' move gradient points the wrong way (docs/learning.md)
+# with a heuristic prior (algo.prior=greedy), these replace the keys above (docs/learning.md,
+# "The second lever"): the residual learns the hop-1 scores only, at actor lr 1e-3, with the score
+# head that sees "this device is in my cell" and a critic that sees which UAV the matching gives
+# each device to. Explicit algo.<key> overrides still win.
+prior_learning:
+  learn: [score]
+  actor_lr: 1.0e-3
+  score_head: cell
+  critic_arch: device_select
