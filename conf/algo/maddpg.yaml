@@ -22,6 +22,7 @@ move_head: null           # mlp | attend | cell (with score_head=shared|cell: mo
 prior: null               # none | greedy | static: residual policy on that heuristic
 prior_scale: null         # β: the residual's range, a = clip(a_prior + β·tanh(f(o)), ±1)
 learn: null               # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)
+score_centring: null      # with a prior: centre the score residual over the K devices (a common shift only clips)
 prefill_greedy: null      # iterations of greedy (+ noise) episodes put in the replay before training
 prefill_random: null      # iterations of random episodes put in the replay before training
 shaping: null             # none | coverage: potential-based shaping F = γΦ(s')−Φ(s) of every training reward (Φ = −κ·mean distance to the nearest UAV)

@@ -254,14 +254,20 @@ class ActionHead(nn.Module):
     Silver et al. 2018; SPEC §10b): ``a = clip(a_prior + β·mask·tanh(u), −1, 1)``,
     ``mask`` the entries the actor controls (``algo.learn``); the body's output
     layer starts at zero, so the untrained policy is exactly the prior.
+
+    ``centre`` (a slice of the action, ``algo.score_centring``): the residual on those
+    entries has its mean over them removed. For the K hop-1 scores of one UAV a common
+    shift changes no order among them; it only pushes the top of greedy's scores into
+    the clip at 1, where their order (the age order) is lost to ties.
     """
 
     def __init__(self, body: nn.Module, *, residual: bool = False, scale: float = 0.5,
-                 mask: torch.Tensor | None = None) -> None:
+                 mask: torch.Tensor | None = None, centre: slice | None = None) -> None:
         super().__init__()
         self.body = body
         self.residual = residual
         self.scale = float(scale)
+        self.centre = centre
         # a constant, deliberately not a buffer: functional params and federation see
         # only what is learned
         self.mask = mask if mask is not None else torch.ones(1)
@@ -275,7 +281,13 @@ class ActionHead(nn.Module):
         if not self.residual:
             return torch.tanh(u)
         mask = self.mask.to(u.device, u.dtype)
-        return (prior + self.scale * mask * torch.tanh(u)).clamp(-1.0, 1.0)
+        res = self.scale * mask * torch.tanh(u)
+        if self.centre is not None:
+            c = self.centre
+            part = res[..., c]
+            res = torch.cat([res[..., :c.start], part - part.mean(-1, keepdim=True),
+                             res[..., c.stop:]], dim=-1)
+        return (prior + res).clamp(-1.0, 1.0)
 
 
 def _mlp_last_layer(mlp: MultiAgentMLP) -> list[torch.Tensor]:
@@ -307,7 +319,8 @@ def _multi_mlp(*, n_in: int, n_out: int, n_agents: int, hidden: tuple[int, ...],
 def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
                    device: torch.device | str | None = None, score_head: str = "mlp",
                    move_head: str = "mlp", prior: str = "none", prior_scale: float = 0.5,
-                   mask: torch.Tensor | None = None) -> TensorDictModule:
+                   mask: torch.Tensor | None = None, score_centring: bool = False
+                   ) -> TensorDictModule:
     """μ_m(o_m) for all M UAVs: ``("uav","observation") [*,M,O_U] -> ("uav","action") [*,M,A_U]``.
 
     Args:
@@ -319,6 +332,7 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
             :class:`SharedScoreUavNet`).
         prior: ``"none"`` or a prior name; with a prior the module also reads
             ``("uav","prior_action")`` and is residual on it (:class:`ActionHead`).
+        score_centring: with a prior, centre the score residual over the K devices.
 
     Examples:
         >>> cfg = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
@@ -344,8 +358,10 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
     else:
         raise ValueError(f"score_head must be mlp, shared or cell, got {score_head!r}")
     residual = prior != "none"
+    k = env_cfg.num_devices
     module = ActionHead(body, residual=residual, scale=prior_scale,
-                        mask=None if mask is None else mask.to(device))
+                        mask=None if mask is None else mask.to(device),
+                        centre=slice(2, 2 + k) if score_centring else None)
     in_keys = [("uav", "observation")] + ([("uav", "prior_action")] if residual else [])
     return TensorDictModule(module, in_keys=in_keys, out_keys=[("uav", "action")])
 
@@ -377,7 +393,7 @@ def make_joint_policy(uav_actor: TensorDictModule, bs_actor: TensorDictModule) -
 def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
                 device: torch.device | str | None = None, score_head: str = "mlp",
                 move_head: str = "mlp", prior: str = "none", prior_scale: float = 0.5,
-                learn: tuple[str, ...] | list[str] | str = "all"
+                learn: tuple[str, ...] | list[str] | str = "all", score_centring: bool = False
                 ) -> tuple[TensorDictModule, TensorDictModule]:
     """``(uav_actor, bs_actor)`` freshly initialised (options: see :func:`make_uav_actor`)."""
     if prior == "none" and learn not in ("all", ["all"], ("all",)):
@@ -385,6 +401,7 @@ def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
                          "set algo.prior=greedy or leave algo.learn=all")
     uav_mask, bs_mask = action_part_masks(env_cfg, learn)
     return (make_uav_actor(env_cfg, net=net, device=device, score_head=score_head,
-                           move_head=move_head, prior=prior, prior_scale=prior_scale, mask=uav_mask),
+                           move_head=move_head, prior=prior, prior_scale=prior_scale, mask=uav_mask,
+                           score_centring=score_centring),
             make_bs_actor(env_cfg, net=net, device=device, prior=prior,
                           prior_scale=prior_scale, mask=bs_mask))

@@ -205,7 +205,7 @@ _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
            "critic_move_features": False, "critic_afterstate": False,
            "critic_arch": "mlp",
            "target_update": "actor", "critic_warmup": 0, "score_head": "mlp", "move_head": "mlp",
-           "prior": "none", "prior_scale": 0.5, "learn": "all",
+           "prior": "none", "prior_scale": 0.5, "learn": "all", "score_centring": False,
            "prefill_greedy": 0, "prefill_random": 0}
 _DEFAULTS: dict[str, dict[str, Any]] = {
     "maddpg": {**_COMMON, "policy_delay": 1},
@@ -265,7 +265,8 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
                          f"{hp['critic_arch']!r}")
     actor_options = {"score_head": hp["score_head"], "move_head": hp["move_head"],
                      "prior": hp["prior"],
-                     "prior_scale": float(hp["prior_scale"]), "learn": hp["learn"]}
+                     "prior_scale": float(hp["prior_scale"]), "learn": hp["learn"],
+                     "score_centring": bool(hp["score_centring"])}
     common = {"critic_layernorm": bool(hp["critic_layernorm"]),
               "critic_move_features": bool(hp["critic_move_features"]),
               "critic_afterstate": bool(hp["critic_afterstate"]),

@@ -44,8 +44,8 @@ DEFAULT_GAMMA = float(_COMMON["gamma"])
 LEARNING_KEYS: tuple[str, ...] = (
     "uav_reward", "gamma", "actor_lr", "action_reg", "n_step", "reward_centering", "critic_layernorm",
     "critic_move_features", "critic_afterstate", "critic_arch", "target_update",
-    "critic_warmup", "score_head", "move_head", "prior", "prior_scale", "learn", "prefill_greedy",
-    "prefill_random", "shaping", "shaping_scale")
+    "critic_warmup", "score_head", "move_head", "prior", "prior_scale", "learn", "score_centring",
+    "prefill_greedy", "prefill_random", "shaping", "shaping_scale")
 """Algorithm keys a profile may set for both algorithms (``algo.<key>: null`` = the profile's)."""
 
 ALGO_LEARNING_KEYS: dict[str, tuple[str, ...]] = {"frl": ("use_local_critics", "federation_init"),
