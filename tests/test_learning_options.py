@@ -158,6 +158,36 @@ def test_learn_move_only_moves_and_gradient_reaches_only_move_outputs() -> None:
         assert has == expect_grad
 
 
+def test_score_centring_removes_the_common_shift_of_the_score_residual() -> None:
+    """Residual a = clip(prior + β·tanh(u)): with ``score_centring`` the score entries of the
+    residual have zero mean over the K devices (no clipping at prior 0); the others are as
+    without centring."""
+    cfg = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
+    outs = {}
+    for centring in (False, True):
+        actor, _ = make_actors(cfg, net=NET, prior="greedy", score_head="shared",
+                               score_centring=centring)
+        torch.manual_seed(0)
+        with torch.no_grad():
+            for p in actor.parameters():
+                p.copy_(0.5 * torch.randn_like(p))
+        obs = torch.randn(6, 3, cfg.uav_obs_dim, generator=torch.Generator().manual_seed(1))
+        prior = torch.zeros(6, 3, cfg.uav_action_dim)
+        td = TensorDict({("uav", "observation"): obs, ("uav", "prior_action"): prior},
+                        batch_size=[6])
+        with torch.no_grad():
+            outs[centring] = actor(td)["uav", "action"]
+    k = cfg.num_devices
+    plain, centred = outs[False], outs[True]
+    torch.testing.assert_close(centred[..., 2:2 + k].mean(-1), torch.zeros(6, 3), atol=1e-6,
+                               rtol=0)
+    torch.testing.assert_close(centred[..., 2:2 + k],
+                               plain[..., 2:2 + k] - plain[..., 2:2 + k].mean(-1, keepdim=True))
+    torch.testing.assert_close(centred[..., :2], plain[..., :2])
+    torch.testing.assert_close(centred[..., 2 + k:], plain[..., 2 + k:])
+    assert plain[..., 2:2 + k].mean(-1).abs().max() > 1e-3   # the check has something to remove
+
+
 def test_learn_needs_a_prior_and_names_valid_parts() -> None:
     with pytest.raises(ValueError, match="prior"):
         make_learner("frl", CFG, net=NET, learn=["move"])
