@@ -33,9 +33,11 @@ learning:
 # with a heuristic prior (algo.prior=greedy), these replace the keys above (docs/learning.md,
 # "The second lever"): the residual learns the hop-1 scores only, at actor lr 1e-3, with the score
 # head that sees "this device is in my cell" and a critic that sees which UAV the matching gives
-# each device to. Explicit algo.<key> overrides still win.
+# each device to; the score residual is centred over the devices (a common shift only clips).
+# Explicit algo.<key> overrides still win.
 prior_learning:
   learn: [score]
+  score_centring: true
   actor_lr: 1.0e-3
   score_head: cell
   critic_arch: device_select
