@@ -6,6 +6,9 @@ mean over seeds, 95 % Student-t interval and a paired t-test (scipy), and a
 verdict: "A better" / "B better" when the interval excludes 0, else
 "inconclusive". Also each configuration against ``greedy`` and ``random``
 (evaluated in the same run, on the same episodes).
+
+``--against BASE`` (an ablation): each configuration of the prefix against the
+configuration ``BASE`` (e.g. ``short50_frl``), paired on the seeds both ran, instead.
 """
 
 from __future__ import annotations
@@ -50,6 +53,15 @@ def main() -> None:
     runs = load(prefix)
     print("| comparison | 1 − AoI_first / AoI_second (BS), mean [95 % CI] |")
     print("|---|---|")
+    if "--against" in sys.argv:
+        base_name = sys.argv[sys.argv.index("--against") + 1]
+        base = load(base_name)[base_name]
+        for config in sorted(runs):
+            seeds = sorted(set(runs[config]) & set(base))
+            if seeds and config != base_name:
+                print(f"| `{config}` vs `{base_name}` | "
+                      f"{paired([runs[config][s]['aoi_bs'] for s in seeds], [base[s]['aoi_bs'] for s in seeds])} |")
+        return
     # FRL vs MADDPG wherever both ran with the same tag otherwise
     pairs = [(a, a.replace("frl", "maddpg")) for a in sorted(runs)
              if "frl" in a and a.replace("frl", "maddpg") in runs]
