@@ -15,6 +15,7 @@ import pytest
 import torch
 
 from uavmec.env.config import EnvConfig
+from uavmec.training import loop
 from uavmec.training.loop import Profile, train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -134,6 +135,80 @@ def test_killed_run_resumes_and_completes(tmp_path):
     assert 30 * 25 // 50 * 8 - 8 <= episodes[-1] <= 30 * 25 // 50 * 8
     # the resumed part re-warms its (not checkpointed) replay buffer for warmup_iters = 2
     assert metrics["critic_updates"] == (30 - 2) * 8 - 2 * 8
+
+
+class _Killed(Exception):
+    """A test's stand-in for SIGKILL: raised right after a checkpoint is on disk."""
+
+
+def _kill_after_checkpoint(monkeypatch, iteration: int) -> None:
+    """Make the training loop die just after writing its checkpoint of ``iteration``."""
+    real = loop.atomic_torch_save
+
+    def save(path, obj):
+        real(path, obj)
+        if obj["iteration"] == iteration:
+            raise _Killed(iteration)
+
+    monkeypatch.setattr(loop, "atomic_torch_save", save)
+
+
+def _record(out: dict) -> dict:
+    """What a run reports (``train()``'s output as ``metrics.json`` holds it), minus wall times."""
+    history = {k: v for k, v in out["history"].items() if k != "eval"}
+    history["eval"] = [{k: v for k, v in e.items() if k != "wall_s"} for e in out["history"]["eval"]]
+    return {"history": history, "final": out["final"], "frames": out["frames"],
+            "prefill_frames": out["prefill_frames"], "counters": out["learner"].counters()}
+
+
+def _leaves(state, prefix: str = "") -> dict:
+    """Every leaf of a nested state dict (tensors, optimizer steps, …) by its dotted path."""
+    if isinstance(state, dict):
+        items = state.items()
+    elif isinstance(state, (list, tuple)):
+        items = enumerate(state)
+    else:
+        return {prefix: state}
+    out = {}
+    for k, v in items:
+        out.update(_leaves(v, f"{prefix}.{k}" if prefix else str(k)))
+    return out
+
+
+def _differing(a: dict, b: dict) -> list[str]:
+    """Paths whose leaves differ (tensors compared bit for bit)."""
+    assert a.keys() == b.keys()
+    return [k for k in a if not (torch.equal(a[k], b[k]) if isinstance(a[k], torch.Tensor)
+                                 else a[k] == b[k])]
+
+
+@pytest.mark.parametrize("algo, options, kill_at", [
+    ("frl", {}, 3),
+    # n-step returns (frames held back across batches), a prior transform, reward
+    # centering's running mean, heuristic prefill and a critic warm-up; killed later
+    ("maddpg", {"n_step": 3, "prior": "greedy", "reward_centering": True, "prefill_greedy": 1,
+                "critic_warmup": 20}, 6),
+])
+def test_resumed_run_equals_the_uninterrupted_one(tmp_path, monkeypatch, algo, options, kill_at):
+    """Killed after a checkpoint (mid-episode: 25 of 50 slots) and resumed, a run writes the
+    record of the uninterrupted run, bit for bit: every loss, episode return, evaluation and
+    final metric, and the same trained networks and optimizer states."""
+    cfg = EnvConfig.from_dict(TINY_ENV)
+    profile = Profile.from_dict(dict(SMOKE, iterations=8, checkpoint_every=3, eval_every=4))
+    kw = {"profile": profile, "seed": 5, "progress": False}
+    whole = train(cfg, algo={"name": algo, **options}, run_dir=tmp_path / "whole", **kw)
+    with monkeypatch.context() as mp:
+        _kill_after_checkpoint(mp, kill_at)
+        with pytest.raises(_Killed):
+            train(cfg, algo={"name": algo, **options}, run_dir=tmp_path / "cut", **kw)
+    assert torch.load(tmp_path / "cut" / "checkpoints" / "last.pt",
+                      weights_only=False)["iteration"] == kill_at
+    resumed = train(cfg, algo={"name": algo, **options}, run_dir=tmp_path / "cut", resume=True,
+                    **kw)
+    assert len(resumed["history"]["losses"]) == 8 - 2  # updates ran in the resumed part
+    assert _record(resumed) == _record(whole)
+    assert _differing(_leaves(resumed["learner"].state_dict()),
+                      _leaves(whole["learner"].state_dict())) == []
 
 
 @pytest.mark.parametrize("override, field", [

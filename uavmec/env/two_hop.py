@@ -7,7 +7,7 @@ step follows SPEC §9 "Order of one step"; the physics is in :mod:`uavmec.physic
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -508,6 +508,20 @@ class TwoHopAoIEnv(EnvBase):
         if self._state is None:
             raise RuntimeError("call reset() first")
         return self._state
+
+    def runtime_state(self) -> dict[str, Any]:
+        """What the env's future depends on: the batch's state mid-episode, its last info
+        and its generator (for a training checkpoint; ``state_dict`` is nn.Module's)."""
+        return {"state": None if self._state is None else self._state.as_dict(),
+                "info": None if self._info is None else dict(self._info),
+                "rng": self.rng.get_state()}
+
+    def load_runtime_state(self, snapshot: Mapping[str, Any]) -> None:
+        """Restore :meth:`runtime_state` (from any device's run) on this env's device."""
+        state, info = snapshot["state"], snapshot["info"]
+        self._state = None if state is None else EnvState(**state).to(self.device)
+        self._info = None if info is None else {k: v.to(self.device) for k, v in info.items()}
+        self.rng.set_state(snapshot["rng"])
 
     @property
     def bs_xy(self) -> tuple[float, float]:

@@ -23,6 +23,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictSequential
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.envs import EnvBase, TransformedEnv
 from torchrl.envs.transforms import MultiStepTransform
 from torchrl.modules import AdditiveGaussianModule
 
@@ -37,6 +38,9 @@ from uavmec.policies.prior import with_prior
 from uavmec.run_dirs import CHECKPOINT, run_config
 from uavmec.training.diagnostics import rollout_diagnostics
 from uavmec.training.learner import _COMMON, Learner, make_learner
+from uavmec.training.resume import (collector_state, load_collector_state, load_multistep_state,
+                                    load_replay_state, load_rng_state, multistep_state,
+                                    replay_state, rng_state)
 
 DEFAULT_GAMMA = float(_COMMON["gamma"])
 
@@ -214,6 +218,11 @@ def prefill_replay(buffer: TensorDictReplayBuffer, env_cfg: EnvConfig, learner: 
     return added
 
 
+def env_base(env: EnvBase) -> TwoHopAoIEnv:
+    """The :class:`TwoHopAoIEnv` under ``env``'s transforms (the prior), or ``env`` itself."""
+    return env.base_env if isinstance(env, TransformedEnv) else env
+
+
 def _explorer(env: TwoHopAoIEnv, policy: TensorDictSequential, profile: Profile
               ) -> tuple[TensorDictSequential, list[AdditiveGaussianModule]]:
     noises = [AdditiveGaussianModule(spec=env.full_action_spec_unbatched[group, "action"],
@@ -249,6 +258,13 @@ class EpisodeTracker:
                 self.uav[d] = 0.0
                 self.bs[d] = 0.0
         return out
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"uav": self.uav.clone(), "bs": self.bs.clone(), "completed": self.completed}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        self.uav, self.bs = state["uav"].clone(), state["bs"].clone()
+        self.completed = int(state["completed"])
 
 
 def _make_logger(logger_cfg: Mapping[str, Any], run_dir: Path, exp_name: str):
@@ -304,13 +320,18 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     history: dict[str, Any] = {"train_rewards": [], "eval": [], "losses": []}
     start_iter, frames, wall_before = 0, 0, 0.0
     ckpt_path = run_dir / CHECKPOINT
+    saved: dict[str, Any] | None = None  # the checkpoint's collection state (exact resume)
     if resume and ckpt_path.exists():
         ckpt = torch.load(ckpt_path, weights_only=False, map_location="cpu")  # any device's run
         check_resume(ckpt, run_cfg, ckpt_path)
         learner.load_state_dict(ckpt["learner"])
         history, start_iter = ckpt["history"], int(ckpt["iteration"])
         frames, wall_before = int(ckpt["frames"]), float(ckpt["wall_s"])
-        torch.set_rng_state(ckpt["torch_rng"])
+        saved = ckpt.get("collection")
+        if saved is None:
+            print(f"resume: {ckpt_path} predates exact resume (no replay buffer or env state); "
+                  "continuing with fresh episodes and a refilled replay buffer")
+            torch.set_rng_state(ckpt["torch_rng"])
     elif resume:
         print(f"resume: no checkpoint at {ckpt_path}; starting a new run")
     if on_start is not None:
@@ -318,23 +339,33 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
 
     eval_seed = seed + eval_seed_offset
     t0 = time.perf_counter()
-    # a resumed run draws fresh episodes rather than replaying the first ones
-    env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,),
-                                  seed=seed + 7919 * start_iter, device=device), learner.prior)
+    # a checkpoint without its collection state draws fresh episodes (older checkpoints)
+    legacy = start_iter > 0 and saved is None
+    env_seed = seed + 7919 * start_iter if legacy else seed
+    env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,), seed=env_seed,
+                                  device=device), learner.prior)
     explore, noises = _explorer(env, learner.policy, profile)
-    for noise in noises:
-        noise.step(start_iter)
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(profile.buffer_size, device=device),
                                     batch_size=profile.batch_size)
     multistep = make_multistep(learner)
-    prefill_frames = prefill_replay(buffer, env_cfg, learner, profile, seed=seed + 7919 * start_iter,
-                                    device=device)
+    tracker = EpisodeTracker(profile.num_envs)
+    if saved is None:
+        for noise in noises:
+            noise.step(start_iter)
+        prefill_frames = prefill_replay(buffer, env_cfg, learner, profile, seed=env_seed,
+                                        device=device)
+        if history["train_rewards"]:  # legacy resume: the episode cut by the kill is lost
+            tracker.completed = int(history["train_rewards"][-1]["episodes"])
+    else:
+        for noise, state in zip(noises, saved["noise"]):
+            noise.load_state_dict(state)
+        load_replay_state(buffer, saved["replay"], device=device)
+        prefill_frames = int(saved["prefill_frames"])
+        load_multistep_state(multistep, saved["multistep"], device=device)
+        tracker.load_state_dict(saved["tracker"])
     remaining = profile.iterations - start_iter
     logger = _make_logger(logger_cfg or {"backend": "none"}, run_dir,
                           f"{name}-{profile.name}-seed{seed}")
-    tracker = EpisodeTracker(profile.num_envs)
-    if history["train_rewards"]:  # resumed: keep counting; the episode cut by the kill is lost
-        tracker.completed = int(history["train_rewards"][-1]["episodes"])
 
     def evaluate(iteration: int) -> dict[str, Any]:
         res = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
@@ -360,9 +391,14 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
         from tqdm.auto import tqdm
         bar = tqdm(total=profile.iterations, initial=start_iter, desc=f"{name}", unit="it")
     if remaining > 0:
-        collector = Collector(env, explore, frames_per_batch=profile.num_envs * profile.steps_per_iter,
-                              total_frames=remaining * profile.num_envs * profile.steps_per_iter,
+        per_iter = profile.num_envs * profile.steps_per_iter
+        collector = Collector(env, explore, frames_per_batch=per_iter,
+                              total_frames=(remaining if legacy else profile.iterations) * per_iter,
                               device=device, auto_register_policy_transforms=False)
+        if saved is not None:  # the envs mid-episode, as the checkpoint left them
+            env_base(env).load_runtime_state(saved["env"])
+            load_collector_state(collector, saved["collector"], device=device)
+            load_rng_state(saved["rng"])  # last: building the collector drew from them
         it = start_iter
         for batch in collector:
             frames += batch.numel()
@@ -375,7 +411,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
             if flat is not None:
                 buffer.extend(flat)
             logs: dict[str, float] = {}
-            if it - start_iter >= profile.warmup_iters:
+            if it - (start_iter if legacy else 0) >= profile.warmup_iters:  # legacy: refill
                 for _ in range(profile.updates_per_iter):
                     logs = learner.update(buffer.sample())
             for noise in noises:
@@ -398,7 +434,14 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                     "learner": learner.state_dict(), "history": history, "frames": frames,
                     "wall_s": wall_before + time.perf_counter() - t0,
                     "torch_rng": torch.get_rng_state(), "env": env_cfg.to_dict(),
-                    "config": run_cfg})
+                    "config": run_cfg,
+                    "collection": {
+                        "replay": replay_state(buffer), "prefill_frames": prefill_frames,
+                        "env": env_base(env).runtime_state(),
+                        "collector": collector_state(collector),
+                        "multistep": multistep_state(multistep),
+                        "noise": [noise.state_dict() for noise in noises],
+                        "tracker": tracker.state_dict(), "rng": rng_state(device)}})
             if bar is not None:
                 last_eval = history["eval"][-1]["aoi_bs"]
                 bar.set_postfix(aoi_bs=f"{running_aoi:.2f}", eval_bs=f"{last_eval:.2f}",
