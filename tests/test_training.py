@@ -101,14 +101,25 @@ def test_cli_writes_metrics_and_last_line(tmp_path):
     assert (tmp_path / "checkpoints" / "last.pt").exists()
 
 
+def _metrics(path: Path) -> dict:
+    """A run's ``metrics.json`` without what differs between two runs of one config."""
+    m = json.loads(path.read_text())
+    for key in ("wall_s", "frames_per_s", "updates_per_s", "run_dir"):
+        m.pop(key)
+    for e in m["eval_history"]:
+        e.pop("wall_s")
+    return m
+
+
 def test_killed_run_resumes_and_completes(tmp_path):
     args = ["algo=frl", "profile=smoke", "profile.iterations=30", "profile.checkpoint_every=5",
-            "profile.eval_every=10", *TINY_OVERRIDES, f"run_dir={tmp_path}", "progress=false",
-            "baselines=false"]
+            "profile.eval_every=10", *TINY_OVERRIDES, "progress=false", "baselines=false"]
+    run_dir = tmp_path / "killed"
     env = dict(os.environ, WANDB_MODE="disabled")
-    proc = subprocess.Popen([sys.executable, "-m", "uavmec.train", *args], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ckpt = tmp_path / "checkpoints" / "last.pt"
+    proc = subprocess.Popen([sys.executable, "-m", "uavmec.train", *args, f"run_dir={run_dir}"],
+                            cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    ckpt = run_dir / "checkpoints" / "last.pt"
     deadline = time.time() + 180
     killed_at = None
     while time.time() < deadline and proc.poll() is None:
@@ -121,20 +132,21 @@ def test_killed_run_resumes_and_completes(tmp_path):
         time.sleep(0.2)
     proc.wait(timeout=30)
     assert killed_at is not None and killed_at < 30, "the run was not killed mid-way"
-    assert not (tmp_path / "metrics.json").exists()
+    assert not (run_dir / "metrics.json").exists()
     # no half-written temp files are left behind by the atomic writes
-    assert not [p for p in (tmp_path / "checkpoints").iterdir() if p.name != "last.pt"]
-    run = _cli(*args, "resume=true")
+    assert not [p for p in (run_dir / "checkpoints").iterdir() if p.name != "last.pt"]
+    run = _cli(*args, f"run_dir={run_dir}", "resume=true")
     assert run.returncode == 0, run.stderr[-2000:]
-    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics["frames"] == 30 * 8 * 25
     assert [e["iteration"] for e in metrics["eval_history"]] == [0, 10, 20, 30]
     episodes = [r["episodes"] for r in metrics["train_rewards"]]
-    assert all(b - a == 8 for a, b in zip(episodes, episodes[1:])), episodes
-    # the resumed run starts fresh episodes: at most the one cut by the kill is missing
-    assert 30 * 25 // 50 * 8 - 8 <= episodes[-1] <= 30 * 25 // 50 * 8
-    # the resumed part re-warms its (not checkpointed) replay buffer for warmup_iters = 2
-    assert metrics["critic_updates"] == (30 - 2) * 8 - 2 * 8
+    assert episodes == list(range(8, 30 * 25 // 50 * 8 + 1, 8))  # none lost to the kill
+    assert metrics["critic_updates"] == (30 - 2) * 8
+    # and the record is the one the same command writes uninterrupted
+    whole = _cli(*args, f"run_dir={tmp_path / 'whole'}")
+    assert whole.returncode == 0, whole.stderr[-2000:]
+    assert _metrics(run_dir / "metrics.json") == _metrics(tmp_path / "whole" / "metrics.json")
 
 
 class _Killed(Exception):

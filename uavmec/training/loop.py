@@ -4,10 +4,12 @@ One iteration collects ``num_envs × steps_per_iter`` frames from the batched en
 with the joint actor plus annealed Gaussian noise (σ stepped once per
 iteration), stores them in a ``TensorDictReplayBuffer`` (``LazyTensorStorage``),
 then runs ``updates_per_iter`` learner updates on sampled minibatches. Every
-``checkpoint_every`` iterations the learner, counters, history and RNG are
-written atomically to ``<run_dir>/checkpoints/last.pt``; ``resume=True`` picks
-up from there (the replay buffer is not checkpointed — it is refilled by
-``warmup_iters`` fresh iterations before updates restart; see docs/training.md).
+``checkpoint_every`` iterations everything the rest of the run depends on is
+written atomically to ``<run_dir>/checkpoints/last.pt``: the learner, history and
+counters, and under ``"collection"`` the replay buffer, the envs mid-episode, the
+collector's carrier, n-step frames, noise, episode tracker and RNGs
+(:mod:`uavmec.training.resume`). ``resume=True`` picks up from there and, on CPU,
+writes the uninterrupted run's record bit for bit (docs/training.md).
 """
 
 from __future__ import annotations
