@@ -12,13 +12,12 @@ the ``frl`` seed-0 job gets SLURM's time-limit warning signal (``scancel --signa
 what ``sbatch --signal=USR2@signal_delay_s`` sends before the time limit) right after its
 first checkpoint: submitit checkpoints the call, requeues it, and the requeued job
 resumes the training from ``runs/<key>/checkpoints/last.pt``. The same sweep is run
-locally (joblib) for reference, and the tests check
+locally (joblib), uninterrupted, for reference, and the tests check
 
-* every record lands in the cache and equals the local sweep's, except the requeued run,
-  which equals the record of a local run resumed from the same checkpoint (a resumed run
-  is not bit-identical to an uninterrupted one — its replay buffer is refilled and its
-  episodes are fresh, docs/training.md — so the uninterrupted record only agrees up to
-  the checkpoint, and differs after it, which shows the job did not restart from scratch);
+* every record lands in the cache and equals the local sweep's, the requeued run's
+  included: a resumed run writes the record of the uninterrupted one (the checkpoint
+  holds the replay buffer, the envs mid-episode and the RNGs, docs/training.md), and
+  the requeued job's log shows it continued from iteration 12 rather than restarting;
 * the figure and the results page build from the SLURM records exactly as from the local
   ones (up to wall times);
 * re-running the sweep calls ``sbatch`` zero times (a shim on ``PATH`` counts the calls).
@@ -61,7 +60,7 @@ CHECKPOINT_ITER = 12
 SCALE = float(os.environ.get("UAVMEC_CLUSTER_TIMEOUT_SCALE", "1"))
 SWEEP_TIMEOUT_S = 420 * SCALE       # the whole SLURM sweep, requeue included
 CHECKPOINT_TIMEOUT_S = 240 * SCALE  # until the interrupted job's first checkpoint
-RUN_TIMEOUT_S = 300 * SCALE         # the local sweep, the resume reference, the re-run
+RUN_TIMEOUT_S = 300 * SCALE         # the local sweep, the re-run
 # fields that differ between two runs of the same config: timings and the machine
 VOLATILE = ("wall_s", "job_wall_s", "machine")
 
@@ -184,9 +183,9 @@ def jobs() -> list[R.Job]:
 
 @pytest.fixture(scope="module")
 def sweeps(env, jobs, tmp_path_factory):
-    """Runs the SLURM sweep (interrupting one job), the local sweep and the resume reference."""
+    """Runs the SLURM sweep (interrupting one job) and the same sweep locally, uninterrupted."""
     base = tmp_path_factory.mktemp("sweeps")
-    slurm, local, resume = base / "slurm", base / "local", base / "resume"
+    slurm, local = base / "slurm", base / "local"
     target = next(i for i, j in enumerate(jobs) if j.spec.algo == "frl" and j.spec.seed == 0)
     key = jobs[target].key
     ckpt = slurm / "runs" / key / "checkpoints" / "last.pt"
@@ -235,17 +234,10 @@ def sweeps(env, jobs, tmp_path_factory):
     assert proc.returncode == 0, (base / "slurm.out").read_text()[-2000:] + \
         (base / "slurm.err").read_text()[-4000:]
 
-    # 2. the same sweep on this machine (joblib), and a local run resumed from the snapshot
+    # 2. the same sweep on this machine (joblib), no job interrupted
     loc = run(sweep_cmd(local, "hydra.launcher.n_jobs=2"), env, RUN_TIMEOUT_S)
     assert loc.returncode == 0, loc.stdout[-2000:] + loc.stderr[-3000:]
-    dest = resume / "runs" / key / "checkpoints" / "last.pt"
-    dest.parent.mkdir(parents=True)
-    shutil.copyfile(snapshot, dest)
-    job = jobs[target]
-    res = run([sys.executable, "-m", "uavmec.sweep", *job.overrides, f"results_dir={resume}"],
-              env, RUN_TIMEOUT_S)
-    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
-    return {"slurm": slurm, "local": local, "resume": resume, "target": target, "key": key,
+    return {"slurm": slurm, "local": local, "target": target, "key": key,
             "job_id": job_id, "snapshot": snapshot, "base": base, "slurm_wall_s": slurm_wall}
 
 
@@ -269,9 +261,7 @@ def test_sweep_goes_through_sbatch_and_fills_the_cache(sweeps, env, jobs):
 
 def test_records_equal_the_local_sweep(sweeps, jobs):
     slurm, local = R.ResultStore(sweeps["slurm"]), R.ResultStore(sweeps["local"])
-    for i, j in enumerate(jobs):
-        if i == sweeps["target"]:
-            continue
+    for j in jobs:  # the interrupted and requeued run's too
         a, b = slurm.load(j.key), local.load(j.key)
         assert a is not None and b is not None, j.spec.label()
         assert stripped(a) == stripped(b), j.spec.label()
@@ -290,36 +280,22 @@ def test_interrupted_job_was_requeued_and_resumed_from_its_checkpoint(sweeps, en
     assert "Caught signal SIGUSR2" in log and "this job is timed-out" in log, log[-3000:]
     assert "Exiting gracefully after preemption/timeout" in log, log[-3000:]
     assert log.count("Starting with JobEnvironment") >= 2, log[-3000:]
-    # the record is the one a run resumed from that checkpoint writes ...
+    # the requeued job continued from that checkpoint (it did not retrain from scratch) ...
+    assert re.search(rf"resume: continuing \S+last\.pt from iteration {CHECKPOINT_ITER} of 24",
+                     log), log[-3000:]
+    # ... and wrote the record the uninterrupted run writes
     got = R.ResultStore(sweeps["slurm"]).load(key)
-    ref = R.ResultStore(sweeps["resume"]).load(key)
-    assert got is not None and ref is not None
-    assert stripped(got) == stripped(ref)
-    # ... which agrees with the uninterrupted run up to the checkpoint and not after it
     whole = R.ResultStore(sweeps["local"]).load(key)
-    import torch
-
-    done = torch.load(sweeps["snapshot"], weights_only=False)["history"]
-    n = len(done["train_rewards"])
-    assert 0 < n < len(whole.train_rewards["bs"])
-    assert got.train_rewards["bs"][:n] == whole.train_rewards["bs"][:n]
-    before = [stripped(e) for e in whole.extra["eval_history"] if e["iteration"] <= CHECKPOINT_ITER]
-    assert [stripped(e) for e in got.extra["eval_history"][:len(before)]] == before
-    assert stripped(got) != stripped(whole)  # not retrained from scratch
-    assert got.extra["frames"] == whole.extra["frames"]  # the full budget all the same
+    assert got is not None and whole is not None
+    assert stripped(got) == stripped(whole)
     assert not (sweeps["slurm"] / "runs" / key / "checkpoints").exists()  # cleaned up
 
 
 def test_figures_and_tables_build_as_from_a_local_sweep(sweeps, jobs, tmp_path):
     label = jobs[0].spec.profile_name
-    # the local sweep with the interrupted run's record replaced by its resume reference
-    expected = tmp_path / "expected"
-    shutil.copytree(sweeps["local"], expected)
-    shutil.copyfile(R.ResultStore(sweeps["resume"]).record_path(sweeps["key"]),
-                    R.ResultStore(expected).record_path(sweeps["key"]))
     pages, pngs = {}, {}
     meta = {"date": datetime.datetime(2000, 1, 1), "machine": "m", "command": "c"}
-    for name, root in (("slurm", sweeps["slurm"]), ("local", expected)):
+    for name, root in (("slurm", sweeps["slurm"]), ("local", sweeps["local"])):
         store = R.ResultStore(root)
         recs, missing = XF.figure_records(store, label, "fig1_rewards")
         assert len(recs) == len(jobs) and not missing

@@ -330,6 +330,8 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
         history, start_iter = ckpt["history"], int(ckpt["iteration"])
         frames, wall_before = int(ckpt["frames"]), float(ckpt["wall_s"])
         saved = ckpt.get("collection")
+        print(f"resume: continuing {ckpt_path} from iteration {start_iter} of "
+              f"{profile.iterations}")
         if saved is None:
             print(f"resume: {ckpt_path} predates exact resume (no replay buffer or env state); "
                   "continuing with fresh episodes and a refilled replay buffer")
