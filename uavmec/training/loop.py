@@ -452,6 +452,8 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                                 sigma=f"{float(noises[0].sigma):.3f}")
                 bar.update(1)
         collector.shutdown()
+    elif saved is not None:  # resumed from the last checkpoint: only the final evaluation is left
+        load_rng_state(saved["rng"])
     if bar is not None:
         bar.close()
     wall = wall_before + time.perf_counter() - t0
