@@ -15,6 +15,7 @@ import pytest
 import torch
 
 from uavmec.env.config import EnvConfig
+from uavmec.training import loop
 from uavmec.training.loop import Profile, train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,14 +101,25 @@ def test_cli_writes_metrics_and_last_line(tmp_path):
     assert (tmp_path / "checkpoints" / "last.pt").exists()
 
 
+def _metrics(path: Path) -> dict:
+    """A run's ``metrics.json`` without what differs between two runs of one config."""
+    m = json.loads(path.read_text())
+    for key in ("wall_s", "frames_per_s", "updates_per_s", "run_dir"):
+        m.pop(key)
+    for e in m["eval_history"]:
+        e.pop("wall_s")
+    return m
+
+
 def test_killed_run_resumes_and_completes(tmp_path):
     args = ["algo=frl", "profile=smoke", "profile.iterations=30", "profile.checkpoint_every=5",
-            "profile.eval_every=10", *TINY_OVERRIDES, f"run_dir={tmp_path}", "progress=false",
-            "baselines=false"]
+            "profile.eval_every=10", *TINY_OVERRIDES, "progress=false", "baselines=false"]
+    run_dir = tmp_path / "killed"
     env = dict(os.environ, WANDB_MODE="disabled")
-    proc = subprocess.Popen([sys.executable, "-m", "uavmec.train", *args], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ckpt = tmp_path / "checkpoints" / "last.pt"
+    proc = subprocess.Popen([sys.executable, "-m", "uavmec.train", *args, f"run_dir={run_dir}"],
+                            cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    ckpt = run_dir / "checkpoints" / "last.pt"
     deadline = time.time() + 180
     killed_at = None
     while time.time() < deadline and proc.poll() is None:
@@ -120,20 +132,95 @@ def test_killed_run_resumes_and_completes(tmp_path):
         time.sleep(0.2)
     proc.wait(timeout=30)
     assert killed_at is not None and killed_at < 30, "the run was not killed mid-way"
-    assert not (tmp_path / "metrics.json").exists()
+    assert not (run_dir / "metrics.json").exists()
     # no half-written temp files are left behind by the atomic writes
-    assert not [p for p in (tmp_path / "checkpoints").iterdir() if p.name != "last.pt"]
-    run = _cli(*args, "resume=true")
+    assert not [p for p in (run_dir / "checkpoints").iterdir() if p.name != "last.pt"]
+    run = _cli(*args, f"run_dir={run_dir}", "resume=true")
     assert run.returncode == 0, run.stderr[-2000:]
-    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics["frames"] == 30 * 8 * 25
     assert [e["iteration"] for e in metrics["eval_history"]] == [0, 10, 20, 30]
     episodes = [r["episodes"] for r in metrics["train_rewards"]]
-    assert all(b - a == 8 for a, b in zip(episodes, episodes[1:])), episodes
-    # the resumed run starts fresh episodes: at most the one cut by the kill is missing
-    assert 30 * 25 // 50 * 8 - 8 <= episodes[-1] <= 30 * 25 // 50 * 8
-    # the resumed part re-warms its (not checkpointed) replay buffer for warmup_iters = 2
-    assert metrics["critic_updates"] == (30 - 2) * 8 - 2 * 8
+    assert episodes == list(range(8, 30 * 25 // 50 * 8 + 1, 8))  # none lost to the kill
+    assert metrics["critic_updates"] == (30 - 2) * 8
+    # and the record is the one the same command writes uninterrupted
+    whole = _cli(*args, f"run_dir={tmp_path / 'whole'}")
+    assert whole.returncode == 0, whole.stderr[-2000:]
+    assert _metrics(run_dir / "metrics.json") == _metrics(tmp_path / "whole" / "metrics.json")
+
+
+class _Killed(Exception):
+    """A test's stand-in for SIGKILL: raised right after a checkpoint is on disk."""
+
+
+def _kill_after_checkpoint(monkeypatch, iteration: int) -> None:
+    """Make the training loop die just after writing its checkpoint of ``iteration``."""
+    real = loop.atomic_torch_save
+
+    def save(path, obj):
+        real(path, obj)
+        if obj["iteration"] == iteration:
+            raise _Killed(iteration)
+
+    monkeypatch.setattr(loop, "atomic_torch_save", save)
+
+
+def _record(out: dict) -> dict:
+    """What a run reports (``train()``'s output as ``metrics.json`` holds it), minus wall times."""
+    history = {k: v for k, v in out["history"].items() if k != "eval"}
+    history["eval"] = [{k: v for k, v in e.items() if k != "wall_s"} for e in out["history"]["eval"]]
+    return {"history": history, "final": out["final"], "frames": out["frames"],
+            "prefill_frames": out["prefill_frames"], "counters": out["learner"].counters()}
+
+
+def _leaves(state, prefix: str = "") -> dict:
+    """Every leaf of a nested state dict (tensors, optimizer steps, …) by its dotted path."""
+    if isinstance(state, dict):
+        items = state.items()
+    elif isinstance(state, (list, tuple)):
+        items = enumerate(state)
+    else:
+        return {prefix: state}
+    out = {}
+    for k, v in items:
+        out.update(_leaves(v, f"{prefix}.{k}" if prefix else str(k)))
+    return out
+
+
+def _differing(a: dict, b: dict) -> list[str]:
+    """Paths whose leaves differ (tensors compared bit for bit)."""
+    assert a.keys() == b.keys()
+    return [k for k in a if not (torch.equal(a[k], b[k]) if isinstance(a[k], torch.Tensor)
+                                 else a[k] == b[k])]
+
+
+@pytest.mark.parametrize("algo, options, kill_at", [
+    ("frl", {}, 3),
+    # n-step returns (frames held back across batches), a prior transform, reward
+    # centering's running mean, heuristic prefill and a critic warm-up; killed later
+    ("maddpg", {"n_step": 3, "prior": "greedy", "reward_centering": True, "prefill_greedy": 1,
+                "critic_warmup": 20}, 6),
+])
+def test_resumed_run_equals_the_uninterrupted_one(tmp_path, monkeypatch, algo, options, kill_at):
+    """Killed after a checkpoint (mid-episode: 25 of 50 slots) and resumed, a run writes the
+    record of the uninterrupted run, bit for bit: every loss, episode return, evaluation and
+    final metric, and the same trained networks and optimizer states."""
+    cfg = EnvConfig.from_dict(TINY_ENV)
+    profile = Profile.from_dict(dict(SMOKE, iterations=8, checkpoint_every=3, eval_every=4))
+    kw = {"profile": profile, "seed": 5, "progress": False}
+    whole = train(cfg, algo={"name": algo, **options}, run_dir=tmp_path / "whole", **kw)
+    with monkeypatch.context() as mp:
+        _kill_after_checkpoint(mp, kill_at)
+        with pytest.raises(_Killed):
+            train(cfg, algo={"name": algo, **options}, run_dir=tmp_path / "cut", **kw)
+    assert torch.load(tmp_path / "cut" / "checkpoints" / "last.pt",
+                      weights_only=False)["iteration"] == kill_at
+    resumed = train(cfg, algo={"name": algo, **options}, run_dir=tmp_path / "cut", resume=True,
+                    **kw)
+    assert len(resumed["history"]["losses"]) == 8 - 2  # updates ran in the resumed part
+    assert _record(resumed) == _record(whole)
+    assert _differing(_leaves(resumed["learner"].state_dict()),
+                      _leaves(whole["learner"].state_dict())) == []
 
 
 @pytest.mark.parametrize("override, field", [
