@@ -15,13 +15,17 @@ from uavmec.env.config import EnvConfig
 
 
 def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
-             device: str = "cpu", **env_overrides: Any):
+             device: str = "cpu", compile_slot: bool = False, **env_overrides: Any):
     """Build a :class:`~uavmec.env.two_hop.TwoHopAoIEnv` (SPEC §14).
 
     Args:
         batch_size: env batch shape, ``()`` or ``(B,)``.
         seed: seed of the environment's RNG (positions, tasks, fading).
         device: torch device of every tensor.
+        compile_slot: the fast mode: the whole step ``torch.compile``d as one pure
+            function (same values as eager; the first step compiles, and on CPU
+            needs a C compiler). A non-bool raises :class:`~uavmec.env.ConfigError`
+            naming ``compile_slot``.
         **env_overrides: keys of :class:`EnvConfig` (SPEC §14 names).
 
     Examples:
@@ -32,4 +36,5 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
     from uavmec.env.two_hop import TwoHopAoIEnv
 
     cfg = EnvConfig.from_dict(env_overrides)
-    return TwoHopAoIEnv(cfg, batch_size=batch_size, seed=seed, device=device)
+    return TwoHopAoIEnv(cfg, batch_size=batch_size, seed=seed, device=device,
+                        compile_slot=compile_slot)

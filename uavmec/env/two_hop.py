@@ -15,7 +15,7 @@ from torch import Tensor
 from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from uavmec.env.config import FINISH_TOL, KB_BITS, EnvConfig
+from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
 from uavmec.env.observations import backlogs, bs_observation, global_state, uav_observation
 from uavmec.env.shaping import shaping_reward
 from uavmec.env.state import (STAGE_BS_COMPUTE, STAGE_FORWARD, STAGE_UAV_COMPUTE, STAGE_UPLOAD,
@@ -41,10 +41,16 @@ class TwoHopAoIEnv(EnvBase):
         seed: RNG seed; ``None`` draws one from torch's global RNG.
         device: torch device.
         validate_actions: check action shapes and finiteness every step (a host sync on CUDA).
-        compile_slot: ``torch.compile`` the slot simulation and observation (one
-            graph, no breaks; the first step pays the compilation). Not named
-            ``compile``: TorchRL's EnvBase takes that keyword to compile the whole
-            ``step_and_maybe_reset``, TensorDict plumbing included.
+        compile_slot: the fast mode. ``torch.compile`` the whole step as one pure
+            function of tensors (slot simulation, observations, rewards, done flags:
+            :meth:`step_tensors`), with the hop-1/hop-2 rankings done by pairwise
+            counts instead of sorts so that it fuses into one graph without
+            ``aten.sort`` fallbacks, and the output TensorDict built without
+            per-step checks. Same AoI, rewards and observations as eager
+            (``tests/test_env_fast.py``); the first step pays the compilation (a
+            C compiler is needed on CPU). Not named ``compile``: TorchRL's EnvBase
+            takes that keyword to compile the whole ``step_and_maybe_reset``,
+            TensorDict plumbing included.
 
     Examples:
         >>> from uavmec import make_env
@@ -61,6 +67,8 @@ class TwoHopAoIEnv(EnvBase):
                  validate_actions: bool = True, compile_slot: bool = False) -> None:
         if isinstance(batch_size, int):
             batch_size = (batch_size,)
+        if not isinstance(compile_slot, bool):
+            raise ConfigError("compile_slot", f"must be true or false, got {compile_slot!r}")
         super().__init__(device=device, batch_size=torch.Size(batch_size))
         cfg.validate()
         self.cfg = cfg
@@ -74,9 +82,10 @@ class TwoHopAoIEnv(EnvBase):
         self._set_seed(seed)
         self._state: EnvState | None = None
         self._info: dict[str, Tensor] | None = None
-        self._compiled = bool(compile_slot)
-        self._transition_fn = torch.compile(self._transition, dynamic=False) if compile_slot \
-            else self._transition
+        self._compiled = compile_slot
+        self._ranking = "pairwise" if compile_slot else "sort"
+        self._transition_fn = (torch.compile(self._transition, dynamic=False, fullgraph=True)
+                               if compile_slot else self._transition)
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:
@@ -246,20 +255,49 @@ class TwoHopAoIEnv(EnvBase):
                 raise ValueError(f"{name} contains NaN or infinite values")
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        if self._state is None:
-            raise RuntimeError("call reset() before step()")
-        uav_a = tensordict.get(("uav", "action"))
-        bs_a = tensordict.get(("bs", "action"))
-        if self.validate_actions:
-            self._check_actions(uav_a, bs_a)
-        randomness = self.draw_slot_randomness()
-        state, info, flat = self._transition_fn(self._state, uav_a.to(self.dtype),
-                                                bs_a.to(self.dtype), randomness)
-        self._state, self._info = state, info
+        flat = self.step_tensors(tensordict.get(("uav", "action")),
+                                 tensordict.get(("bs", "action")))
+        truncated = flat.pop("truncated")
+        if self._compiled:
+            return self._to_tensordict_unchecked(flat, torch.zeros_like(truncated), truncated)
         out = self._to_tensordict(flat)
-        truncated = (state.t >= self.cfg.episode_slots).unsqueeze(-1)
         self._write_done(out, torch.zeros_like(truncated), truncated)
         return out
+
+    def step_tensors(self, uav_action: Tensor, bs_action: Tensor) -> dict[str, Tensor]:
+        """One slot without TensorDict plumbing: the lean path of :meth:`step`.
+
+        Same state update, RNG use and values as ``step`` (which calls it); for
+        single-env loops (the Gymnasium facade) where TensorDict construction and
+        TorchRL's per-step bookkeeping cost more than the slot itself. No auto-reset.
+
+        Args:
+            uav_action: ``[*B, M, 2+K+1+L+1]`` raw UAV actions in [−1, 1].
+            bs_action: ``[*B, 1, M·L+M]`` raw BS action in [−1, 1].
+
+        Returns:
+            Flat dict: ``"uav.observation"``, ``"bs.observation"``, ``"state"``,
+            ``"uav.reward"``, ``"bs.reward"``, ``"info.<key>"`` for every info entry
+            and ``"truncated"`` ``[*B, 1]`` (never terminated).
+
+        Examples:
+            >>> from uavmec import make_env
+            >>> env = make_env(seed=0)
+            >>> _ = env.reset()
+            >>> a = env.full_action_spec.rand()
+            >>> out = env.step_tensors(a["uav", "action"], a["bs", "action"])
+            >>> out["info.aoi_bs"].shape, out["truncated"].shape
+            (torch.Size([15]), torch.Size([1]))
+        """
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        if self.validate_actions:
+            self._check_actions(uav_action, bs_action)
+        randomness = self.draw_slot_randomness()
+        state, info, flat = self._transition_fn(self._state, uav_action.to(self.dtype),
+                                                bs_action.to(self.dtype), randomness)
+        self._state, self._info = state, info
+        return flat
 
     def draw_slot_randomness(self) -> tuple[Tensor, Tensor]:
         """Uniform draws one slot consumes: fading ``[*B, M, L]``, new tasks ``[*B, K, 2]``."""
@@ -319,7 +357,8 @@ class TwoHopAoIEnv(EnvBase):
         uploading = s.stage == STAGE_UPLOAD
         lock_ok = (s.owner < 0).unsqueeze(-2) | (s.owner.unsqueeze(-2) == uav_ids.unsqueeze(-1))
         eligible = uploading.unsqueeze(-2) & covered & lock_ok
-        hop1_uav = hop1_match(uav_score, eligible, num_subcarriers=c.hop1_subcarriers)
+        hop1_uav = hop1_match(uav_score, eligible, num_subcarriers=c.hop1_subcarriers,
+                              ranking=self._ranking)
         served1 = hop1_uav >= 0
         rate_dev = torch.gather(rate1, -2, hop1_uav.clamp_min(0).unsqueeze(-2)).squeeze(-2)
         owner = torch.where(served1, hop1_uav, s.owner)  # the lock
@@ -328,7 +367,8 @@ class TwoHopAoIEnv(EnvBase):
         holding = s.stage == STAGE_FORWARD
         owner_hot = s.owner.unsqueeze(-2) == uav_ids.unsqueeze(-1)  # [*B, M, K]
         holders = (owner_hot & holding.unsqueeze(-2)).any(-1)
-        alloc = allocate_subcarriers(bs_score, holders, noma_users=c.noma_users)
+        alloc = allocate_subcarriers(bs_score, holders, noma_users=c.noma_users,
+                                     ranking=self._ranking)
         if c.fading:
             fade = -torch.log1p(-fade_u)  # X ~ Exp(1)
         else:
@@ -446,6 +486,7 @@ class TwoHopAoIEnv(EnvBase):
                                gamma=c.shaping_gamma)
             flat["uav.reward"] = flat["uav.reward"] + f[..., None, None]
             flat["bs.reward"] = flat["bs.reward"] + f[..., None, None]
+        flat["truncated"] = (state.t >= c.episode_slots).unsqueeze(-1)
         return state, info, flat
 
     def _to_tensordict(self, flat: dict[str, Tensor]) -> TensorDict:
@@ -464,6 +505,34 @@ class TwoHopAoIEnv(EnvBase):
              "info": TensorDict(groups["info"], batch_size=bs), **root},
             batch_size=bs, device=self.device,
         )
+
+    def _to_tensordict_unchecked(self, flat: dict[str, Tensor], terminated: Tensor,
+                                 truncated: Tensor) -> TensorDict:
+        """:meth:`_to_tensordict` plus :meth:`_write_done` without TensorDict's shape checks.
+
+        The fast mode's output: every shape is fixed by the compiled step, so the
+        per-entry validation of ``TensorDict(...)``/``set`` is skipped.
+        """
+        c, bs = self.cfg, tuple(self.batch_size)
+        groups: dict[str, dict[str, Tensor]] = {"uav": {}, "bs": {}, "info": {}}
+        root: dict[str, Tensor] = {}
+        for key, v in flat.items():
+            head, _, leaf = key.partition(".")
+            if leaf:
+                groups[head][leaf] = v
+            else:
+                root[key] = v
+        done = terminated | truncated
+        flags = {"done": done, "terminated": terminated, "truncated": truncated}
+        m_shape = (*bs, c.num_uavs, 1)
+        for key, v in flags.items():
+            groups["uav"][key] = v.unsqueeze(-2).expand(m_shape)
+            groups["bs"][key] = v.unsqueeze(-2)
+        new = TensorDict._new_unsafe
+        return new({"uav": new(groups["uav"], batch_size=(*bs, c.num_uavs), device=self.device),
+                    "bs": new(groups["bs"], batch_size=(*bs, 1), device=self.device),
+                    "info": new(groups["info"], batch_size=bs, device=self.device),
+                    **root, **flags}, batch_size=bs, device=self.device)
 
     def _observe(self, s: EnvState, info: dict[str, Tensor], *, reward: bool = False
                  ) -> TensorDict:
