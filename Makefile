@@ -36,7 +36,6 @@ evaluate: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) experiments/bench_env.py --out results/bench_env.json
-	$(PY) experiments/bench_env.py --compile --out results/bench_env_compiled.json
 
 reproduce-figures: $(STAMP)
 	WANDB_MODE=disabled $(PY) experiments/reproduce_figures.py profile=$(PROFILE)

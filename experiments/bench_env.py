@@ -1,40 +1,90 @@
-"""Environment throughput benchmark (``make bench``): env-steps/s and peak memory.
+"""Environment throughput benchmark (``make bench``): env-steps/s of every env mode, one run.
 
-For each batch size B ∈ {1, 64, 1024, 4096} a fresh subprocess builds the
-default scenario, steps it with uniform random actions (drawn inside the timed
-loop) through ``env.step`` + ``step_mdp`` (auto-reset included), and reports
-env-steps per second (B × steps / wall time) and the process's peak resident
-memory (or CUDA peak allocation). The ratio B=4096 / B=1 comes from the same run.
+Modes (each (mode, B) runs in a fresh subprocess, so compilation and peak memory
+are its own):
 
-Usage: ``python experiments/bench_env.py [--device cpu] [--compile] [--seconds 5]``
+* ``eager``: ``make_env(batch_size=(B,))``, the default;
+* ``compile_slot``: ``make_env(batch_size=(B,), compile_slot=True)``, the fast mode;
+* ``facade`` / ``facade_compiled``: one env behind the Gymnasium facade
+  (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``.
+
+The batched modes step the default scenario (K=15, M=5) with uniform random actions
+drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
+included); the facade modes call ``step`` with numpy actions and ``reset`` when an
+episode is truncated. Warm-up runs past the first reset (``episode_slots + 5``
+steps; compilation happens there), then ``--repeats`` windows of ``--seconds``
+are timed: the reported rate is the median window, with the wall-clock rate and
+the rate per CPU-second of the process (``time.process_time``, less sensitive to
+other processes on a shared machine), and ``os.getloadavg()`` before and after.
+
+Memory traffic: each batched row also gives the bytes that cross the env's
+interface per env-step (actions and slot randomness read, state read and
+written, every output written: a lower bound on memory traffic), and the run
+measures the machine's copy bandwidth (``dst.copy_(src)``, read + write bytes per
+second, at the size of one B=4096 step's traffic and at 512 MB), so the distance
+of a rate to the bandwidth limit is a number.
+
+Usage: ``python experiments/bench_env.py [--modes eager compile_slot facade facade_compiled]
+[--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 2] [--out results/bench_env.json]``
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import resource
+import shlex
+import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 BATCHES = (1, 64, 1024, 4096)
+MODES = ("eager", "compile_slot", "facade", "facade_compiled")
+BATCHED = ("eager", "compile_slot")
 
 
-def measure(batch: int, *, device: str, compile: bool, seconds: float, threads: int) -> dict:
+def _windows(step, *, seconds: float, repeats: int, check_every: int) -> list[dict]:
+    """Time ``repeats`` windows of at least ``seconds``; ``step()`` does one step."""
+    out = []
+    for _ in range(repeats):
+        steps, t0, c0 = 0, time.perf_counter(), time.process_time()
+        while True:
+            step()
+            steps += 1
+            if steps % check_every == 0 and time.perf_counter() - t0 >= seconds:
+                break
+        out.append({"steps": steps, "wall_s": time.perf_counter() - t0,
+                    "cpu_s": time.process_time() - c0})
+    return out
+
+
+def interface_bytes(env, td_out) -> int:
+    """Bytes per step that cross the env's interface (see the module docstring), all envs."""
+    def nbytes(x) -> int:
+        return x.numel() * x.element_size()
+
+    c, envs = env.cfg, max(1, env.batch_size.numel())
+    state = sum(nbytes(v) for v in env.state.as_dict().values())
+    randomness = 4 * envs * (c.num_uavs * c.hop2_subcarriers + 2 * c.num_devices)  # float32
+    outputs = sum(nbytes(v) for v in td_out.get("next").values(True, True))
+    actions = nbytes(td_out.get(("uav", "action"))) + nbytes(td_out.get(("bs", "action")))
+    return 2 * state + outputs + actions + randomness
+
+
+def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repeats: int) -> dict:
     import torch
 
-    from uavmec.env.config import EnvConfig
-    from uavmec.env.two_hop import TwoHopAoIEnv
+    from uavmec import make_env
 
-    torch.set_num_threads(threads)
-    env = TwoHopAoIEnv(EnvConfig(), batch_size=(batch,), seed=0, device=device,
-                       compile_slot=compile)
-    td = env.reset()
+    env = make_env(batch_size=(batch,), seed=0, device=device,
+                   compile_slot=(mode == "compile_slot"))
     cfg = env.cfg
     gen = torch.Generator(device=device).manual_seed(0)
+    td = env.reset()
 
     def act(td):
         td.set(("uav", "action"), torch.rand(batch, cfg.num_uavs, cfg.uav_action_dim,
@@ -43,62 +93,168 @@ def measure(batch: int, *, device: str, compile: bool, seconds: float, threads: 
                                             device=device) * 2 - 1)
         return td
 
-    for _ in range(5):  # warm-up (and compilation)
+    sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
+    t0 = time.perf_counter()
+    for _ in range(cfg.episode_slots + 5):  # warm-up past the first reset (and compilation)
+        out, td = env.step_and_maybe_reset(act(td))
+    sync()
+    warmup_s = time.perf_counter() - t0
+    bytes_step = interface_bytes(env, out)
+
+    def step():
+        nonlocal td
         _, td = env.step_and_maybe_reset(act(td))
+
+    check = 1 if batch >= 1024 else 10
     if device.startswith("cuda"):
-        torch.cuda.synchronize()
-        torch.cuda.reset_peak_memory_stats()
-    steps, t0 = 0, time.perf_counter()
-    while True:
-        _, td = env.step_and_maybe_reset(act(td))
-        steps += 1
-        if steps % 10 == 0 or batch >= 1024:
-            if device.startswith("cuda"):
-                torch.cuda.synchronize()
-            if time.perf_counter() - t0 >= seconds:
-                break
-    wall = time.perf_counter() - t0
-    out = {"batch": batch, "steps": steps, "wall_s": wall,
-           "env_steps_per_s": batch * steps / wall, "ms_per_step": 1e3 * wall / steps,
-           "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
-    if device.startswith("cuda"):
-        out["cuda_peak_mb"] = torch.cuda.max_memory_allocated() / 2**20
-    return out
+        def step_sync():
+            step()
+            sync()
+        wins = _windows(step_sync, seconds=seconds, repeats=repeats, check_every=check)
+    else:
+        wins = _windows(step, seconds=seconds, repeats=repeats, check_every=check)
+    return {"bytes_per_env_step": bytes_step / batch, "warmup_s": warmup_s,
+            **_summary(wins, batch)}
+
+
+def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
+    import numpy as np
+
+    from uavmec.gym_env import TwoHopAoIGymEnv
+
+    env = TwoHopAoIGymEnv(device=device, compile_slot=(mode == "facade_compiled"))
+    rng = np.random.default_rng(0)
+    shapes = {key: space.shape for key, space in env.action_space.spaces.items()}
+    env.reset(seed=0)
+
+    def step():
+        a = {key: rng.uniform(-1.0, 1.0, shape).astype(np.float32)
+             for key, shape in shapes.items()}
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+
+    t0 = time.perf_counter()
+    for _ in range(env.cfg.episode_slots + 5):
+        step()
+    warmup_s = time.perf_counter() - t0
+    wins = _windows(step, seconds=seconds, repeats=repeats, check_every=10)
+    return {"warmup_s": warmup_s, **_summary(wins, 1)}
+
+
+def _summary(wins: list[dict], batch: int) -> dict:
+    wall = [batch * w["steps"] / w["wall_s"] for w in wins]
+    cpu = [batch * w["steps"] / w["cpu_s"] for w in wins]
+    return {"env_steps_per_s": statistics.median(wall),
+            "env_steps_per_cpu_s": statistics.median(cpu),
+            "ms_per_step": 1e3 / statistics.median(wall) * batch,
+            "windows": [{**w, "env_steps_per_s": r} for w, r in zip(wins, wall)],
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def copy_bandwidth(*, threads: int, sizes_mb: tuple[float, ...], seconds: float = 1.0) -> list[dict]:
+    """Measured ``dst.copy_(src)`` bandwidth, (read + written) bytes / s, median of 5 windows."""
+    import torch
+
+    torch.set_num_threads(threads)
+    rows = []
+    for mb in sizes_mb:
+        n = int(mb * 2**20) // 4
+        src, dst = torch.rand(n), torch.empty(n)
+        dst.copy_(src)
+        rates = []
+        for _ in range(5):
+            reps, t0 = 0, time.perf_counter()
+            while time.perf_counter() - t0 < seconds / 5:
+                dst.copy_(src)
+                reps += 1
+            rates.append(2 * 4 * n * reps / (time.perf_counter() - t0))
+        rows.append({"size_mb": mb, "threads": threads, "gb_per_s": statistics.median(rates) / 1e9,
+                     "loadavg": os.getloadavg()})
+    return rows
+
+
+def single(a: argparse.Namespace) -> dict:
+    import torch
+
+    torch.set_num_threads(a.threads)
+    load0 = os.getloadavg()
+    if a.mode in BATCHED:
+        row = measure_batched(a.single, mode=a.mode, device=a.device, seconds=a.seconds,
+                              repeats=a.repeats)
+    else:
+        row = measure_facade(mode=a.mode, device=a.device, seconds=a.seconds, repeats=a.repeats)
+    return {"mode": a.mode, "batch": a.single, **row, "loadavg_before": load0,
+            "loadavg_after": os.getloadavg()}
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--device", default="cpu")
-    p.add_argument("--compile", action="store_true", help="torch.compile the slot simulation")
-    p.add_argument("--seconds", type=float, default=5.0, help="timed seconds per batch size")
+    p.add_argument("--modes", nargs="*", default=list(MODES), choices=MODES)
+    p.add_argument("--compile", action="store_true",
+                   help="shorthand for --modes compile_slot (the older flag)")
+    p.add_argument("--seconds", type=float, default=2.0, help="seconds per timed window")
+    p.add_argument("--repeats", type=int, default=5, help="timed windows (the median is reported)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--batches", type=int, nargs="*", default=list(BATCHES))
     p.add_argument("--single", type=int, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--mode", default="eager", choices=MODES, help=argparse.SUPPRESS)
     p.add_argument("--out", default="results/bench_env.json")
     a = p.parse_args()
+    if a.compile:
+        a.mode = "compile_slot" if a.single is not None else a.mode
+        a.modes = ["compile_slot"]
     if a.single is not None:
-        print(json.dumps(measure(a.single, device=a.device, compile=a.compile,
-                                 seconds=a.seconds, threads=a.threads)))
+        print(json.dumps(single(a)))
         return
+    command = " ".join(shlex.quote(x) for x in [Path(sys.executable).name, *sys.argv])
     rows = []
-    for b in a.batches:
-        cmd = [sys.executable, __file__, "--single", str(b), "--device", a.device,
-               "--seconds", str(a.seconds), "--threads", str(a.threads)]
-        if a.compile:
-            cmd.append("--compile")
-        res = subprocess.run(cmd, capture_output=True, text=True, check=True)
-        rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
-        r = rows[-1]
-        print(f"B={b:5d}  {r['env_steps_per_s']:12,.0f} env-steps/s  {r['ms_per_step']:8.2f} ms/step"
-              f"  peak RSS {r['peak_rss_mb']:8.1f} MB", flush=True)
-    rate = {r["batch"]: r["env_steps_per_s"] for r in rows}
-    summary = {"device": a.device, "compile": a.compile, "threads": a.threads,
-               "machine": platform.platform(), "processor": platform.processor(),
-               "rows": rows}
-    if 1 in rate and 4096 in rate:
-        summary["ratio_4096_over_1"] = rate[4096] / rate[1]
-        print(f"ratio B=4096 / B=1: {summary['ratio_4096_over_1']:.0f}x  "
-              f"(target ≥ 300x and ≥ 500,000 env-steps/s at B=4096)")
+    for mode in a.modes:
+        batches = a.batches if mode in BATCHED else [1]
+        for b in batches:
+            cmd = [sys.executable, __file__, "--single", str(b), "--mode", mode, "--device",
+                   a.device, "--seconds", str(a.seconds), "--repeats", str(a.repeats),
+                   "--threads", str(a.threads)]
+            res = subprocess.run(cmd, capture_output=True, text=True)
+            if res.returncode != 0:
+                print(f"{mode} B={b} failed:\n{res.stderr[-2000:]}", file=sys.stderr, flush=True)
+                continue
+            r = json.loads(res.stdout.strip().splitlines()[-1])
+            rows.append(r)
+            extra = (f"  {r['bytes_per_env_step']:7.0f} B/env-step" if "bytes_per_env_step" in r
+                     else "")
+            print(f"{mode:16s} B={b:5d}  {r['env_steps_per_s']:12,.0f} env-steps/s  "
+                  f"({r['env_steps_per_cpu_s']:12,.0f} per CPU-s)  {r['ms_per_step']:8.3f} ms/step"
+                  f"{extra}  load {r['loadavg_before'][0]:.2f}", flush=True)
+    bw = copy_bandwidth(threads=a.threads, sizes_mb=(32.0, 512.0)) if a.device == "cpu" else []
+    for r in bw:
+        print(f"copy bandwidth {r['size_mb']:6.0f} MB: {r['gb_per_s']:6.1f} GB/s (read + write)")
+    summary = {"command": command, "device": a.device, "threads": a.threads,
+               "machine": platform.platform(), "processor": platform.processor() or None,
+               "cpu_count": os.cpu_count(), "python": platform.python_version(),
+               "torch": __import__("torch").__version__,
+               "note": "shared machine: rates are wall-clock medians with the load average "
+                       "recorded per row; env_steps_per_cpu_s is less sensitive to load",
+               "copy_bandwidth": bw, "rows": rows, "ratios_4096_over_1": {}, "bandwidth_limit": {}}
+    for mode in BATCHED:
+        rate = {r["batch"]: r for r in rows if r["mode"] == mode}
+        if 1 in rate and 4096 in rate:
+            ratio = rate[4096]["env_steps_per_s"] / rate[1]["env_steps_per_s"]
+            summary["ratios_4096_over_1"][mode] = ratio
+            print(f"{mode}: B=4096 / B=1 = {ratio:.0f}x  (target ≥ 300x and ≥ 500,000 "
+                  f"env-steps/s at B=4096 in the fastest mode)")
+        if 4096 in rate and bw:
+            r, peak = rate[4096], max(x["gb_per_s"] for x in bw) * 1e9
+            summary["bandwidth_limit"][mode] = {
+                "bytes_per_env_step": r["bytes_per_env_step"],
+                "env_steps_per_s_at_copy_bandwidth": peak / r["bytes_per_env_step"],
+                "fraction_of_bandwidth_used": r["env_steps_per_s"] * r["bytes_per_env_step"] / peak,
+            }
+            lim = summary["bandwidth_limit"][mode]
+            print(f"{mode}: {r['bytes_per_env_step']:.0f} B/env-step at the interface → the copy "
+                  f"bandwidth allows {lim['env_steps_per_s_at_copy_bandwidth']:,.0f} env-steps/s; "
+                  f"measured uses {100 * lim['fraction_of_bandwidth_used']:.1f}% of it")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(summary, indent=2))

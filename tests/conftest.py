@@ -1,4 +1,4 @@
-"""Shared fixtures: the reference cases, quiet torch threads, offline wandb."""
+"""Shared fixtures: the reference cases, quiet torch threads, offline wandb, compile check."""
 
 from __future__ import annotations
 
@@ -21,3 +21,21 @@ def reference_cases() -> dict:
     """``shared/reference/cases_public.json`` (a copy ships in tests/data for clones without shared/)."""
     path = REFERENCE if REFERENCE.exists() else LOCAL_REFERENCE
     return json.loads(path.read_text())
+
+
+_COMPILE_UNAVAILABLE: list[str | None] = []
+
+
+@pytest.fixture
+def needs_compile() -> None:
+    """Skip, naming the reason, where ``torch.compile`` cannot build a CPU kernel here."""
+    if not _COMPILE_UNAVAILABLE:  # checked once per session
+        reason = None
+        try:
+            fn = torch.compile(lambda x: (x * 2.0).sin(), dynamic=False, fullgraph=True)
+            fn(torch.ones(3))
+        except Exception as exc:  # noqa: BLE001 — any failure means "cannot compile here"
+            reason = f"torch.compile is unavailable here ({type(exc).__name__}: {exc})"[:300]
+        _COMPILE_UNAVAILABLE.append(reason)
+    if _COMPILE_UNAVAILABLE[0] is not None:
+        pytest.skip(_COMPILE_UNAVAILABLE[0])

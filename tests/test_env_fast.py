@@ -13,31 +13,12 @@ CPU kernel (no C compiler).
 
 from __future__ import annotations
 
-import functools
-
 import pytest
 import torch
 
 from uavmec import make_env
 from uavmec.env.config import ConfigError
 from uavmec.physics import allocate_subcarriers, hop1_match
-
-
-@functools.lru_cache(maxsize=1)
-def compile_unavailable() -> str | None:
-    """None when ``torch.compile`` works here, else why not (checked once per session)."""
-    try:
-        fn = torch.compile(lambda x: (x * 2.0).sin(), dynamic=False, fullgraph=True)
-        fn(torch.ones(3))
-    except Exception as exc:  # noqa: BLE001 — any failure means "cannot compile here"
-        return f"torch.compile is unavailable here ({type(exc).__name__}: {exc})"[:300]
-    return None
-
-
-def needs_compile() -> None:
-    reason = compile_unavailable()
-    if reason is not None:
-        pytest.skip(reason)
 
 
 def random_actions(env, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
@@ -126,9 +107,8 @@ def test_step_tensors_equals_step():
 
 
 # ------------------------------------------------------------------ compiled
-def test_compile_slot_matches_eager_100_slots():
+def test_compile_slot_matches_eager_100_slots(needs_compile):
     """Identical AoI, flags and rewards over 100+ slots (an auto-reset included)."""
-    needs_compile()
     eager = make_env(batch_size=(4,), seed=11)
     fast = make_env(batch_size=(4,), seed=11, compile_slot=True)
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105)):

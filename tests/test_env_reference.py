@@ -8,10 +8,13 @@ import torch
 from uavmec import make_env
 
 
-@pytest.mark.parametrize("batch", [(), (3,)])
-def test_reference_trace(reference_cases, batch):
+@pytest.mark.parametrize("batch,compile_slot", [((), False), ((3,), False), ((3,), True)],
+                         ids=["eager-()", "eager-(3,)", "compile_slot-(3,)"])
+def test_reference_trace(reference_cases, batch, compile_slot, request):
+    if compile_slot:
+        request.getfixturevalue("needs_compile")
     trace = reference_cases["trace"]
-    env = make_env(batch_size=batch, seed=123, **trace["config"])
+    env = make_env(batch_size=batch, seed=123, compile_slot=compile_slot, **trace["config"])
     td = env.reset()
     for t, step in enumerate(trace["steps"]):
         ua = torch.tensor(step["uav_action"], dtype=torch.float32)

@@ -242,3 +242,30 @@ def test_render_rgb_array() -> None:
     plain = TwoHopAoIGymEnv(**SMALL)
     plain.reset(seed=0)
     assert plain.render() is None
+
+
+def test_lean_step_matches_torch_env_and_compile_slot(request) -> None:
+    """The facade's lean step gives the TorchRL env's numbers; compile_slot=True the same."""
+    env = TwoHopAoIGymEnv(**SMALL)
+    env.action_space.seed(3)
+    actions = [env.action_space.sample() for _ in range(12)]
+    torch_env = make_env(seed=21, **SMALL)
+    td = torch_env.reset()
+    env.reset(seed=21)
+    for a in actions:
+        td["uav", "action"] = torch.as_tensor(a["uav"])
+        td["bs", "action"] = torch.as_tensor(a["bs"])
+        nxt = torch_env.step(td)["next"]
+        obs, reward, _, truncated, info = env.step(a)
+        np.testing.assert_array_equal(obs["uav"], nxt["uav", "observation"].numpy())
+        np.testing.assert_array_equal(obs["state"], nxt["state"].numpy())
+        np.testing.assert_array_equal(info["aoi_bs"], nxt["info", "aoi_bs"].numpy())
+        np.testing.assert_array_equal(info["reward_uav"], nxt["uav", "reward"].reshape(-1).numpy())
+        assert reward == float(nxt["bs", "reward"].item())
+        assert truncated == bool(nxt["truncated"].item())
+        td = nxt
+    request.getfixturevalue("needs_compile")
+    fast = TwoHopAoIGymEnv(compile_slot=True, **SMALL)
+    for a, b in zip(_trajectory(env, 4, actions), _trajectory(fast, 4, actions)):
+        for key in ("uav", "bs", "state"):
+            np.testing.assert_allclose(a[key], b[key], rtol=1e-5, atol=1e-5)

@@ -15,6 +15,11 @@ Gymnasium's ``Dict`` spaces:
   ``aoi_bs [K]`` (slots, A(t+1)), ``delivered [K]`` (bool), ``uav_pos [M, 2]`` and
   ``dev_pos [K, 2]`` (m), ``collisions [M]`` (bool) and the slot counter ``t``.
 
+Each ``step`` takes the env's lean path (:meth:`~uavmec.env.two_hop.TwoHopAoIEnv.step_tensors`:
+the slot as tensors, no TensorDict built, no TorchRL bookkeeping); the facade checks
+the actions itself. ``compile_slot=True`` runs the env's fast mode (the whole step
+``torch.compile``d; the first step compiles), with the same values.
+
 Seeding follows Gymnasium's contract: ``reset(seed=s)`` reseeds the simulation's
 torch generator with ``s`` (so the first observation equals that of
 ``uavmec.make_env(seed=s).reset()``), a later ``reset()`` without a seed goes on
@@ -45,7 +50,6 @@ import gymnasium as gym
 import numpy as np
 import torch
 from gymnasium import spaces
-from tensordict import TensorDict
 
 from uavmec.env.config import KB_BITS, EnvConfig
 
@@ -167,6 +171,8 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
             trajectory since reset, the BS).
         cfg: a base :class:`EnvConfig`; ``env_overrides`` are applied on top.
         device: torch device of the simulation (observations come back as numpy).
+        compile_slot: run the env's fast mode (:func:`uavmec.make_env`'s key of that
+            name; same values, the first step compiles).
         **env_overrides: :class:`EnvConfig` keys (SPEC §14 names), validated;
             a bad key or value raises :class:`~uavmec.env.config.ConfigError` naming it.
 
@@ -183,7 +189,7 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, *, cfg: EnvConfig | None = None,
-                 device: str = "cpu", **env_overrides: Any) -> None:
+                 device: str = "cpu", compile_slot: bool = False, **env_overrides: Any) -> None:
         from uavmec.env.two_hop import TwoHopAoIEnv
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -192,10 +198,12 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         base = cfg.to_dict() if cfg is not None else {}
         self.cfg = EnvConfig.from_dict(base, **env_overrides)
         self.render_mode = render_mode
-        # seed=0 only avoids touching torch's global RNG; reset() always seeds first
-        self._env = TwoHopAoIEnv(self.cfg, batch_size=(), seed=0, device=device)
+        # seed=0 only avoids touching torch's global RNG; reset() always seeds first;
+        # actions are checked by _action, so the env does not check them again
+        self._env = TwoHopAoIEnv(self.cfg, batch_size=(), seed=0, device=device,
+                                 validate_actions=False, compile_slot=compile_slot)
         self._seeded = False
-        self._td: TensorDict | None = None
+        self._flat: dict[str, torch.Tensor] | None = None
         self._done = False
         self._trail: list[np.ndarray] = []
         c = self.cfg
@@ -232,11 +240,12 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         elif not self._seeded:
             self._env.set_seed(int(self.np_random.integers(0, 2**31 - 1)))
             self._seeded = True
-        self._td = self._env.reset()
+        td = self._env.reset()
+        self._flat = {".".join(key): td.get(key) for key in OBS_KEYS + INFO_KEYS}
         self._done = False
-        info = self._info(self._td)
+        info = self._info(self._flat)
         self._trail = [info["uav_pos"].copy()]
-        return self._obs(self._td), info
+        return self._obs(self._flat), info
 
     def step(self, action: Mapping[str, Any]
              ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
@@ -245,38 +254,33 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         Values outside [−1, 1] are clipped by the simulation. Raises if called
         before :meth:`reset` or after the episode has been truncated.
         """
-        if self._td is None:
+        if self._flat is None:
             raise RuntimeError("call reset() before step()")
         if self._done:
             raise RuntimeError(f"the episode ended (truncated after episode_slots = "
                                f"{self.cfg.episode_slots} steps); call reset()")
-        td = TensorDict({"uav": TensorDict({"action": self._action(action, "uav")},
-                                           batch_size=(self.cfg.num_uavs,)),
-                         "bs": TensorDict({"action": self._action(action, "bs")},
-                                          batch_size=(1,))},
-                        batch_size=(), device=self._env.device)
-        nxt = self._env.step(td).get("next")
-        self._td = nxt
-        terminated = bool(nxt.get("terminated").item())
-        truncated = bool(nxt.get("truncated").item())
-        self._done = terminated or truncated
-        reward = float(nxt.get(("bs", "reward")).item())
-        info = self._info(nxt)
-        info["reward_uav"] = _np(nxt.get(("uav", "reward")).reshape(-1))
+        flat = self._env.step_tensors(self._action(action, "uav"), self._action(action, "bs"))
+        self._flat = flat
+        terminated = False  # SPEC §2: episodes end by truncation only
+        truncated = bool(flat["truncated"].item())
+        self._done = truncated
+        reward = float(flat["bs.reward"].item())
+        info = self._info(flat)
+        info["reward_uav"] = _np(flat["uav.reward"].reshape(-1))
         self._trail.append(info["uav_pos"].copy())
-        return self._obs(nxt), reward, terminated, truncated, info
+        return self._obs(flat), reward, terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
         """``rgb_array``: an ``[H, W, 3]`` uint8 picture of the current slot; otherwise None."""
         if self.render_mode != "rgb_array":
             return None
-        if self._td is None:
+        if self._flat is None:
             raise RuntimeError("call reset() before render()")
         return self._draw()
 
     def close(self) -> None:
         """Nothing to release (no windows, no worker processes); safe to call twice."""
-        self._td = None
+        self._flat = None
 
     # -------------------------------------------------------------- helpers
     def _action(self, action: Mapping[str, Any], key: str) -> torch.Tensor:
@@ -295,16 +299,12 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         return torch.as_tensor(arr.copy(), device=self._env.device)
 
     @staticmethod
-    def _obs(td: TensorDict) -> dict[str, np.ndarray]:
-        return {"uav": _np(td.get(("uav", "observation"))),
-                "bs": _np(td.get(("bs", "observation"))),
-                "state": _np(td.get("state"))}
+    def _obs(flat: dict[str, torch.Tensor]) -> dict[str, np.ndarray]:
+        return {"uav": _np(flat["uav.observation"]), "bs": _np(flat["bs.observation"]),
+                "state": _np(flat["state"])}
 
-    def _info(self, td: TensorDict) -> dict[str, Any]:
-        info = td.get("info")
-        out: dict[str, Any] = {key: _np(info.get(key)) for key in
-                               ("aoi_uav", "aoi_bs", "delivered", "uav_pos", "dev_pos",
-                                "collisions")}
+    def _info(self, flat: dict[str, torch.Tensor]) -> dict[str, Any]:
+        out: dict[str, Any] = {key[-1]: _np(flat[".".join(key)]) for key in INFO_KEYS}
         out["t"] = int(self._env.state.t.item())  # slots simulated since reset
         return out
 
@@ -314,10 +314,9 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         from matplotlib.patches import Circle
 
         c = self.cfg
-        info = self._td.get("info")
-        dev = _np(info.get("dev_pos"))
-        aoi = _np(info.get("aoi_bs"))
-        uav = _np(info.get("uav_pos"))
+        dev = _np(self._flat["info.dev_pos"])
+        aoi = _np(self._flat["info.aoi_bs"])
+        uav = _np(self._flat["info.uav_pos"])
         fig = Figure(figsize=(4.8, 4.8), dpi=100)
         canvas = FigureCanvasAgg(fig)
         ax = fig.add_subplot(1, 1, 1)
@@ -345,6 +344,12 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         fig.tight_layout()
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+OBS_KEYS = (("uav", "observation"), ("bs", "observation"), ("state",))
+INFO_KEYS = tuple(("info", key) for key in ("aoi_uav", "aoi_bs", "delivered", "uav_pos", "dev_pos",
+                                            "collisions"))
+"""The env outputs the facade reads (as TensorDict keys; flat keys join them with dots)."""
 
 
 def _np(x: torch.Tensor) -> np.ndarray:
