@@ -6,7 +6,9 @@ are its own):
 * ``eager``: ``make_env(batch_size=(B,))``, the default;
 * ``compile_slot``: ``make_env(batch_size=(B,), compile_slot=True)``, the fast mode;
 * ``facade`` / ``facade_compiled``: one env behind the Gymnasium facade
-  (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``.
+  (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``;
+* ``interleaved``: eager and ``compile_slot`` at B=4096 in one process, timed windows
+  alternated, so that their ratio does not depend on the load drifting between runs.
 
 The batched modes step the default scenario (K=15, M=5) with uniform random actions
 drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
@@ -25,7 +27,7 @@ second, at the size of one B=4096 step's traffic and at 512 MB), so the distance
 of a rate to the bandwidth limit is a number.
 
 Usage: ``python experiments/bench_env.py [--modes eager compile_slot facade facade_compiled]
-[--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 2] [--out results/bench_env.json]``
+[--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 1] [--out results/bench_env.json]``
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ import time
 from pathlib import Path
 
 BATCHES = (1, 64, 1024, 4096)
-MODES = ("eager", "compile_slot", "facade", "facade_compiled")
+MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved")
 BATCHED = ("eager", "compile_slot")
 
 
@@ -75,7 +77,8 @@ def interface_bytes(env, td_out) -> int:
     return 2 * state + outputs + actions + randomness
 
 
-def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repeats: int) -> dict:
+def _batched_stepper(batch: int, *, mode: str, device: str):
+    """``(env, step, warm-up seconds, bytes per step)`` for a batched mode, warmed up."""
     import torch
 
     from uavmec import make_env
@@ -104,17 +107,32 @@ def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repea
     def step():
         nonlocal td
         _, td = env.step_and_maybe_reset(act(td))
+        sync()
 
-    check = 1 if batch >= 1024 else 10
-    if device.startswith("cuda"):
-        def step_sync():
-            step()
-            sync()
-        wins = _windows(step_sync, seconds=seconds, repeats=repeats, check_every=check)
-    else:
-        wins = _windows(step, seconds=seconds, repeats=repeats, check_every=check)
+    return env, step, warmup_s, bytes_step
+
+
+def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repeats: int) -> dict:
+    _, step, warmup_s, bytes_step = _batched_stepper(batch, mode=mode, device=device)
+    wins = _windows(step, seconds=seconds, repeats=repeats, check_every=1 if batch >= 1024 else 10)
     return {"bytes_per_env_step": bytes_step / batch, "warmup_s": warmup_s,
             **_summary(wins, batch)}
+
+
+def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
+    """Eager and ``compile_slot`` in one process, windows alternated: a ratio that load
+    drift between two separate runs cannot fake (see docs/performance.md)."""
+    steppers = {mode: _batched_stepper(batch, mode=mode, device=device)[1] for mode in BATCHED}
+    wins: dict[str, list[dict]] = {mode: [] for mode in BATCHED}
+    check = 1 if batch >= 1024 else 10
+    for _ in range(repeats):
+        for mode, step in steppers.items():
+            wins[mode] += _windows(step, seconds=seconds, repeats=1, check_every=check)
+    out = {mode: _summary(w, batch) for mode, w in wins.items()}
+    ratios = [(ea["wall_s"] / ea["steps"]) / (co["wall_s"] / co["steps"])  # speed-up per pair
+              for ea, co in zip(wins["eager"], wins["compile_slot"])]
+    return {**out, "compiled_over_eager_per_pair": ratios,
+            "compiled_over_eager": statistics.median(ratios)}
 
 
 def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
@@ -179,7 +197,10 @@ def single(a: argparse.Namespace) -> dict:
 
     torch.set_num_threads(a.threads)
     load0 = os.getloadavg()
-    if a.mode in BATCHED:
+    if a.mode == "interleaved":
+        row = measure_interleaved(a.single, device=a.device, seconds=a.seconds,
+                                  repeats=a.repeats)
+    elif a.mode in BATCHED:
         row = measure_batched(a.single, mode=a.mode, device=a.device, seconds=a.seconds,
                               repeats=a.repeats)
     else:
@@ -196,7 +217,9 @@ def main() -> None:
                    help="shorthand for --modes compile_slot (the older flag)")
     p.add_argument("--seconds", type=float, default=2.0, help="seconds per timed window")
     p.add_argument("--repeats", type=int, default=5, help="timed windows (the median is reported)")
-    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads (1: on 2 cores shared with other work, 2 threads measured "
+                        "3-10x slower, OpenMP waiting for a descheduled thread)")
     p.add_argument("--batches", type=int, nargs="*", default=list(BATCHES))
     p.add_argument("--single", type=int, default=None, help=argparse.SUPPRESS)
     p.add_argument("--mode", default="eager", choices=MODES, help=argparse.SUPPRESS)
@@ -211,7 +234,7 @@ def main() -> None:
     command = " ".join(shlex.quote(x) for x in [Path(sys.executable).name, *sys.argv])
     rows = []
     for mode in a.modes:
-        batches = a.batches if mode in BATCHED else [1]
+        batches = a.batches if mode in BATCHED else [4096] if mode == "interleaved" else [1]
         for b in batches:
             cmd = [sys.executable, __file__, "--single", str(b), "--mode", mode, "--device",
                    a.device, "--seconds", str(a.seconds), "--repeats", str(a.repeats),
@@ -222,6 +245,12 @@ def main() -> None:
                 continue
             r = json.loads(res.stdout.strip().splitlines()[-1])
             rows.append(r)
+            if mode == "interleaved":
+                print(f"interleaved      B={b:5d}  eager {r['eager']['env_steps_per_s']:10,.0f}, "
+                      f"compile_slot {r['compile_slot']['env_steps_per_s']:10,.0f} env-steps/s: "
+                      f"compiled/eager {r['compiled_over_eager']:.2f}x (median of pairs)  "
+                      f"load {r['loadavg_before'][0]:.2f}", flush=True)
+                continue
             extra = (f"  {r['bytes_per_env_step']:7.0f} B/env-step" if "bytes_per_env_step" in r
                      else "")
             print(f"{mode:16s} B={b:5d}  {r['env_steps_per_s']:12,.0f} env-steps/s  "
