@@ -1,4 +1,4 @@
-"""Statistics over seeds (Student-t CI without scipy) and the result-record schema."""
+"""Statistics over seeds (Student-t CI and paired tests from scipy) and the result-record schema."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ import pytest
 from uavmec.analysis.results import (RunRecord, aggregate_curves, env_diff, filter_records,
                                      load_records, make_record, paired_improvement,
                                      reward_curves, save_record, trend)
-from uavmec.analysis.stats import (group_by, mean_ci, normal_ppf, student_t_cdf,
-                                   student_t_ppf)
+from uavmec.analysis.stats import (VERDICTS, compare, group_by, mean_ci, normal_ppf,
+                                   student_t_cdf, student_t_ppf, verdict)
 from uavmec.env.config import EnvConfig
 
-# two-sided 95 % t quantiles from printed tables
+# two-sided 95 % t quantiles from printed tables (independent of scipy)
 T975 = {1: 12.7062, 2: 4.3027, 3: 3.1824, 4: 2.7764, 5: 2.5706, 10: 2.2281, 20: 2.0860,
         30: 2.0423, 60: 2.0003, 120: 1.9799}
 
@@ -25,11 +25,23 @@ def test_t_quantile_table(df, t):
     assert abs(student_t_cdf(t, df) - 0.975) < 1e-4
 
 
+def test_t_quantiles_to_six_digits():
+    # t_{0.975,2} = √(2/(α(2−α))) − … ; closed form for df = 2: t = (2p−1)·√(2/(4p(1−p)))
+    p = 0.975
+    assert student_t_ppf(p, 2) == pytest.approx((2 * p - 1) * math.sqrt(2 / (4 * p * (1 - p))),
+                                               abs=1e-9)
+    assert student_t_ppf(0.975, 2) == pytest.approx(4.302653, abs=1e-6)
+    assert student_t_ppf(0.975, 4) == pytest.approx(2.776445, abs=1e-6)
+    assert student_t_ppf(0.975, math.inf) == pytest.approx(1.959964, abs=1e-6)
+    with pytest.raises(ValueError):
+        student_t_ppf(0.975, 0)
+
+
 def test_other_quantiles():
     assert abs(student_t_ppf(0.995, 1) - 63.657) < 1e-3
     assert abs(student_t_ppf(0.995, 2) - 9.925) < 1e-3
     assert abs(student_t_ppf(0.95, 4) - 2.132) < 1e-3
-    assert student_t_ppf(0.025, 3) == -student_t_ppf(0.975, 3)
+    assert student_t_ppf(0.025, 3) == pytest.approx(-student_t_ppf(0.975, 3), abs=1e-12)
     assert student_t_ppf(0.5, 7) == 0.0
     assert abs(normal_ppf(0.975) - 1.959964) < 1e-6
     assert abs(student_t_ppf(0.975, 1e6) - 1.959964) < 1e-4
@@ -69,6 +81,47 @@ def test_group_by_dicts():
     assert groups[0].values == (1.0, 3.0) and groups[0].ci.mean == 2.0
     assert abs(groups[0].ci.half_width - 12.7062 * math.sqrt(2) / math.sqrt(2)) < 1e-3
     assert groups[2].ci.n == 1  # the None value is skipped
+
+
+# ------------------------------------------------------------------ comparisons
+def test_paired_compare_by_hand():
+    # per-seed 1 − a/b = 0.4, 0.2, 0.3: mean 0.3, s = 0.1, t_{0.975,2} = 4.302653
+    e = compare([6.0, 8.0, 7.0], [10.0, 10.0, 10.0], paired=True)
+    half = 4.302653 * 0.1 / math.sqrt(3)
+    assert e.paired and e.n == 3 and e.effect == pytest.approx(0.3)
+    assert (e.low, e.high) == (pytest.approx(0.3 - half, abs=1e-6), pytest.approx(0.3 + half, abs=1e-6))
+    # paired t on the differences −4, −2, −3: t = −3/(1/√3) = −5.196, df 2 → p = 0.0351
+    assert e.p == pytest.approx(0.035099, abs=1e-5)
+    assert e.mean_a == 7.0 and e.mean_b == 10.0
+    assert verdict(e, expected_sign=1) == "agrees" and verdict(e, expected_sign=-1) == "disagrees"
+    # a noisy pair straddles 0
+    wide = compare([9.0, 11.0], [10.0, 10.0], paired=True)
+    assert wide.low < 0 < wide.high and verdict(wide, expected_sign=1) == "inconclusive"
+    # one seed: an effect, no interval, no verdict
+    one = compare([6.0], [10.0], paired=True)
+    assert one.effect == pytest.approx(0.4) and not one.has_ci and math.isnan(one.p)
+    assert verdict(one, expected_sign=1) == "needs ≥ 2 seeds" == VERDICTS[3]
+    assert verdict(None, expected_sign=1) == VERDICTS[3]
+    # equal differences: no spread, p from the sign alone (scipy would give NaN)
+    same = compare([6.0, 7.0], [8.0, 9.0], paired=True)
+    assert same.p == 0.0 and compare([6.0, 7.0], [6.0, 7.0], paired=True).p == 1.0
+    with pytest.raises(ValueError):
+        compare([1.0, 2.0], [1.0], paired=True)
+
+
+def test_unpaired_compare_by_hand():
+    # a = 6, 8 and b = 10, 12 (each variance 2): se² = 2/2 + 2/2 = 2, Welch df = 2² / (1 + 1) = 2
+    e = compare([6.0, 8.0], [10.0, 12.0], paired=False)
+    half = 4.302653 * math.sqrt(2.0) / 11
+    assert not e.paired and e.n == 2 and e.effect == pytest.approx(1 - 7 / 11)
+    assert e.low == pytest.approx(1 - 7 / 11 - half, abs=1e-6)
+    assert e.high == pytest.approx(1 - 7 / 11 + half, abs=1e-6)
+    # Welch t = −4/√2 = −2.828, df 2: p = 0.1056 (two-sided)
+    assert e.p == pytest.approx(0.10557, abs=1e-4)
+    assert verdict(e, expected_sign=1) == "inconclusive"  # 4.30·√2/11 = 0.553 > 0.364
+    far = compare([6.0, 6.5, 7.0], [12.0, 12.5, 13.0], paired=False)
+    assert verdict(far, expected_sign=1) == "agrees" and verdict(far, expected_sign=-1) == "disagrees"
+    assert not compare([6.0], [9.0, 11.0], paired=False).has_ci
 
 
 # ------------------------------------------------------------------ result records

@@ -11,14 +11,15 @@ from uavmec.analysis.results import (ALGOS, Claim, Curve, Paired, RunRecord, Tre
                                      aggregate_curves, env_diff, filter_records,
                                      headline_claims, load_records, make_record,
                                      paired_improvement, reward_curves, save_record, trend)
-from uavmec.analysis.stats import (Group, MeanCI, group_by, mean_ci, normal_ppf, student_t_cdf,
-                                   student_t_ppf)
+from uavmec.analysis.stats import (Effect, Group, MeanCI, compare, group_by, mean_ci, normal_ppf,
+                                   student_t_cdf, student_t_ppf, verdict)
 
 __all__ = [
-    "ALGOS", "Claim", "Curve", "Group", "LowerBound", "MeanCI", "Paired", "RunRecord",
-    "StageBound", "Trend", "aggregate_curves", "env_diff", "filter_records",
+    "ALGOS", "Claim", "Curve", "Effect", "Group", "LowerBound", "MeanCI", "Paired", "RunRecord",
+    "StageBound", "Trend", "aggregate_curves", "compare", "env_diff", "filter_records",
     "finite_horizon_bound_bs_aoi", "finite_schedule_minimum", "group_by", "headline_claims",
     "load_records", "lower_bound", "lower_bound_bs_aoi", "make_record", "mean_ci",
     "mlp_param_count", "normal_ppf", "overhead_bits", "overhead_markdown", "paired_improvement",
     "reward_curves", "save_record", "sawtooth_bound", "student_t_cdf", "student_t_ppf", "trend",
+    "verdict",
 ]

@@ -1,12 +1,22 @@
-"""Means and 95 % confidence intervals over seeds, and group-by aggregation.
+"""Means and 95 % confidence intervals over seeds, paired comparisons, group-by aggregation.
 
 The confidence half-width of n values is t_{(1+c)/2, n−1} · s/√n with s the
 sample standard deviation (n − 1 in the denominator) and t the Student-t
-quantile, computed here without scipy: the t CDF from the regularised
-incomplete beta function (continued fraction, Lentz's method) and the quantile
-by bisection, accurate to ~1e-10. With n = 1 there is no spread to estimate, so
-the half-width (and the standard deviation) are NaN — plots draw no band and
-tables print "n/a".
+quantile (``scipy.stats.t``). With n = 1 there is no spread to estimate, so the
+half-width (and the standard deviation) are NaN — plots draw no band and tables
+print "n/a".
+
+A comparison of two policies or settings (:func:`compare`) is *paired by seed*
+when both sides were evaluated on the same episodes (same seed, same scenario
+draws): the effect is the mean over seeds of the per-seed relative difference
+1 − a_s/b_s with its Student-t interval, and the p-value is scipy's paired t-test
+(``ttest_rel``) on the values. Otherwise (e.g. different numbers of devices,
+whose episodes differ) it is unpaired: the effect is 1 − mean(a)/mean(b) with a
+Welch interval on the difference of the means, scaled by mean(b), and Welch's
+t-test (``ttest_ind(equal_var=False)``). :func:`verdict` reads the interval:
+it agrees or disagrees with a claimed sign when it excludes 0, and is
+inconclusive when it straddles 0; with fewer than 2 seeds per side there is no
+verdict.
 """
 
 from __future__ import annotations
@@ -15,10 +25,16 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
+from scipy import stats as _st
+
 __all__ = [
     "MeanCI",
     "Group",
+    "Effect",
     "mean_ci",
+    "compare",
+    "verdict",
+    "VERDICTS",
     "group_by",
     "get_path",
     "student_t_cdf",
@@ -29,89 +45,31 @@ __all__ = [
 
 
 # ----------------------------------------------------------------------------- quantiles
-def _betacf(a: float, b: float, x: float) -> float:
-    """Continued fraction of the incomplete beta function (modified Lentz)."""
-    tiny, eps = 1e-300, 1e-15
-    qab, qap, qam = a + b, a + 1.0, a - 1.0
-    c, d = 1.0, 1.0 - qab * x / qap
-    d = 1.0 / (d if abs(d) > tiny else tiny)
-    h = d
-    for m in range(1, 10_000):
-        m2 = 2 * m
-        aa = m * (b - m) * x / ((qam + m2) * (a + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > tiny else tiny)
-        c = 1.0 + aa / c
-        c = c if abs(c) > tiny else tiny
-        h *= d * c
-        aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > tiny else tiny)
-        c = 1.0 + aa / c
-        c = c if abs(c) > tiny else tiny
-        delta = d * c
-        h *= delta
-        if abs(delta - 1.0) < eps:
-            break
-    return h
-
-
-def _betainc(a: float, b: float, x: float) -> float:
-    """Regularised incomplete beta I_x(a, b)."""
-    if x <= 0.0:
-        return 0.0
-    if x >= 1.0:
-        return 1.0
-    log_front = (math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b)
-                 + a * math.log(x) + b * math.log1p(-x))
-    front = math.exp(log_front)
-    if x < (a + 1.0) / (a + b + 2.0):
-        return front * _betacf(a, b, x) / a
-    return 1.0 - front * _betacf(b, a, 1.0 - x) / b
-
-
 def student_t_cdf(t: float, df: float) -> float:
     """P(T ≤ t) for Student's t with ``df`` > 0 degrees of freedom (``inf``: normal)."""
     if df <= 0:
         raise ValueError(f"df must be > 0, got {df}")
     if math.isinf(df):
-        return 0.5 * math.erfc(-t / math.sqrt(2.0))
-    tail = 0.5 * _betainc(0.5 * df, 0.5, df / (df + t * t))
-    return 1.0 - tail if t > 0 else tail
-
-
-def _bisect(cdf: Callable[[float], float], p: float) -> float:
-    """Smallest x ≥ 0 with cdf(x) ≥ p, for p ∈ (0.5, 1), by bracketing then bisection."""
-    lo, hi = 0.0, 1.0
-    while cdf(hi) < p:
-        lo, hi = hi, 2.0 * hi
-        if hi > 1e12:
-            return math.inf
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if cdf(mid) < p:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo <= 1e-12 * max(1.0, hi):
-            break
-    return 0.5 * (lo + hi)
+        return float(_st.norm.cdf(t))
+    return float(_st.t.cdf(t, df))
 
 
 def student_t_ppf(p: float, df: float) -> float:
     """Quantile of Student's t: the t with P(T ≤ t) = p (e.g. 0.975, df 2 → 4.3027)."""
     if not 0.0 < p < 1.0:
         raise ValueError(f"p must be in (0, 1), got {p}")
-    if p == 0.5:
-        return 0.0
-    if p < 0.5:
-        return -student_t_ppf(1.0 - p, df)
-    return _bisect(lambda x: student_t_cdf(x, df), p)
+    if df <= 0:
+        raise ValueError(f"df must be > 0, got {df}")
+    if math.isinf(df):
+        return normal_ppf(p)
+    return float(_st.t.ppf(p, df))
 
 
 def normal_ppf(p: float) -> float:
     """Quantile of the standard normal (e.g. 0.975 → 1.95996)."""
-    return student_t_ppf(p, math.inf)
+    if not 0.0 < p < 1.0:
+        raise ValueError(f"p must be in (0, 1), got {p}")
+    return float(_st.norm.ppf(p))
 
 
 # ------------------------------------------------------------------------- mean and CI
@@ -154,6 +112,98 @@ def mean_ci(values: Iterable[float], *, confidence: float = 0.95) -> MeanCI:
     std = math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / (n - 1))
     t = student_t_ppf(0.5 * (1.0 + confidence), n - 1)
     return MeanCI(mean, t * std / math.sqrt(n), std, n, confidence)
+
+
+# ------------------------------------------------------------------------- comparisons
+VERDICTS = ("agrees", "disagrees", "inconclusive", "needs ≥ 2 seeds")
+"""The verdicts of :func:`verdict`, in the words the results page prints."""
+
+
+@dataclass(frozen=True)
+class Effect:
+    """A comparison of ``a`` against ``b`` (lower is better, e.g. AoI): see :func:`compare`.
+
+    ``effect`` is the relative improvement of a over b (0.38: a is 38 % lower),
+    ``low``/``high`` its confidence interval (NaN without one), ``p`` the two-sided
+    p-value of the t-test (NaN without one), ``n`` the number of pairs (paired) or
+    the smaller side (unpaired), ``mean_a``/``mean_b`` the means of the values.
+    """
+
+    effect: float
+    low: float
+    high: float
+    p: float
+    n: int
+    paired: bool
+    mean_a: float
+    mean_b: float
+    confidence: float = 0.95
+
+    @property
+    def has_ci(self) -> bool:
+        return math.isfinite(self.low) and math.isfinite(self.high)
+
+
+def compare(a: Sequence[float], b: Sequence[float], *, paired: bool,
+            confidence: float = 0.95) -> Effect:
+    """Relative improvement of ``a`` over ``b`` with its confidence interval and p-value.
+
+    Paired (``a[i]`` and ``b[i]`` share the seed and episodes): the effect is the
+    mean of ``1 − a[i]/b[i]`` with its Student-t interval (:func:`mean_ci`), the
+    p-value ``scipy.stats.ttest_rel(a, b)``. Unpaired: ``1 − mean(a)/mean(b)``, the
+    Welch–Satterthwaite interval of ``mean(b) − mean(a)`` divided by ``mean(b)``,
+    and ``scipy.stats.ttest_ind(a, b, equal_var=False)``. With fewer than 2 values
+    (per side, or pairs) the interval and p are NaN.
+
+    Examples:
+        >>> e = compare([6.0, 8.0, 7.0], [10.0, 10.0, 10.0], paired=True)
+        >>> round(e.effect, 3), round(e.low, 3), round(e.high, 3)
+        (0.3, 0.052, 0.548)
+    """
+    xa, xb = [float(v) for v in a], [float(v) for v in b]
+    if not xa or not xb:
+        raise ValueError("compare needs at least one value per side")
+    ma, mb = math.fsum(xa) / len(xa), math.fsum(xb) / len(xb)
+    nan = math.nan
+    if paired:
+        if len(xa) != len(xb):
+            raise ValueError(f"paired comparison needs equal lengths, got {len(xa)} and {len(xb)}")
+        ci = mean_ci([1.0 - x / y for x, y in zip(xa, xb)], confidence=confidence)
+        p = nan
+        if len(xa) >= 2:
+            diff = [x - y for x, y in zip(xa, xb)]
+            if all(d == diff[0] for d in diff):  # no spread: scipy would return NaN
+                p = 1.0 if diff[0] == 0 else 0.0
+            else:
+                p = float(_st.ttest_rel(xa, xb).pvalue)
+        return Effect(ci.mean, ci.low, ci.high, p, len(xa), True, ma, mb, confidence)
+    effect = 1.0 - ma / mb
+    n = min(len(xa), len(xb))
+    if n < 2:
+        return Effect(effect, nan, nan, nan, n, False, ma, mb, confidence)
+    va = math.fsum((x - ma) ** 2 for x in xa) / (len(xa) - 1) / len(xa)
+    vb = math.fsum((x - mb) ** 2 for x in xb) / (len(xb) - 1) / len(xb)
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        return Effect(effect, effect, effect, 1.0 if ma == mb else 0.0, n, False, ma, mb,
+                      confidence)
+    df = (va + vb) ** 2 / (va ** 2 / (len(xa) - 1) + vb ** 2 / (len(xb) - 1))
+    half = student_t_ppf(0.5 * (1.0 + confidence), df) * se / abs(mb)
+    p = float(_st.ttest_ind(xa, xb, equal_var=False).pvalue)
+    return Effect(effect, effect - half, effect + half, p, n, False, ma, mb, confidence)
+
+
+def verdict(effect: Effect | None, *, expected_sign: int) -> str:
+    """``agrees`` / ``disagrees`` when the interval excludes 0 on the claimed side
+    (``expected_sign`` +1: a better than b) / the other; ``inconclusive`` when it
+    straddles 0; ``needs ≥ 2 seeds`` without an interval (one seed, or None)."""
+    if expected_sign not in (1, -1):
+        raise ValueError(f"expected_sign must be +1 or -1, got {expected_sign}")
+    if effect is None or not effect.has_ci:
+        return VERDICTS[3]
+    if effect.low > 0 or effect.high < 0:
+        return VERDICTS[0] if (effect.low > 0) == (expected_sign > 0) else VERDICTS[1]
+    return VERDICTS[2]
 
 
 # ---------------------------------------------------------------------------- group by
