@@ -1,4 +1,4 @@
-"""Reproduce every figure of SPEC §13 (``make reproduce-figures [PROFILE=quick|paper]``).
+"""Reproduce every figure of SPEC §13 (``make reproduce-figures [PROFILE=quick|paper|smoke]``).
 
 Usage::
 
@@ -6,20 +6,26 @@ Usage::
         [aggregate_only=true] [results_dir=results] [figures_dir=figures] [docs=docs/results.md]
         [<hydra override> ...]           # e.g. seed=0,1 or env.fading=false, passed to every sweep
 
+0. reads the profile's reproduction settings, ``conf/reproduce/<profile>.yaml``, when it
+   exists: its output folders (``outputs:``; the smoke profile writes under
+   ``outputs/reproduce-smoke/``, never the committed ``figures/`` and ``docs/results.md``),
+   overrides for every sweep (``overrides:``) and per experiment (``experiments:``),
+   e.g. fewer seeds or axis values; command-line options and overrides win;
 1. expands every experiment (``conf/experiment/*.yaml``) into its jobs and their cache
    keys, so bad values are refused before any work and the total is known;
 2. runs each experiment's multirun as a subprocess,
    ``python -m uavmec.sweep -m +experiment=<name> profile=<profile>`` (Hydra's joblib
-   launcher, ``n_jobs`` in parallel), logging to ``results/logs/``; runs shared by several
-   experiments run once (the second finds the record), an experiment whose runs are all
-   cached is only indexed (as is every finished run of the plan, also with
-   ``aggregate_only=true``);
+   launcher, ``n_jobs`` in parallel), logging to ``<results_dir>/logs/``, largest
+   experiment first, so that an experiment whose runs were all run by earlier ones
+   (fig. 1's are fig. 6's, fig. 2's are fig. 3's) is only indexed, without a sweep
+   (as is every finished run of the plan, also with ``aggregate_only=true``);
 3. shows one progress bar over the unique runs of all experiments, advancing as records
-   appear under ``results/records/``;
-4. aggregates: ``figures/<experiment>.png|pdf`` and ``docs/results.md``.
+   appear under ``<results_dir>/records/``;
+4. aggregates: ``<figures_dir>/<experiment>.png|pdf`` and the results page ``docs``.
 
-Interrupting it (or a crash) loses nothing finished: run it again and it resumes, an
-unfinished training run continuing from its checkpoint.
+``aggregate_only=true`` (``make figures``) trains nothing: it rebuilds every figure and
+table from the records found. Interrupting it (or a crash) loses nothing finished: run it
+again and it resumes, an unfinished training run continuing from its checkpoint.
 """
 
 from __future__ import annotations
@@ -30,11 +36,49 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any, Mapping, Sequence
 
 ROOT = Path(__file__).resolve().parents[1]
+OUTPUTS = {"results_dir": "results", "figures_dir": "figures", "docs": "docs/results.md"}
+"""Output folders of a profile without ``conf/reproduce/<profile>.yaml`` (quick, paper)."""
 OPTIONS = {"profile": "quick", "n_jobs": "2", "experiments": "all", "aggregate_only": "false",
-           "results_dir": "results", "figures_dir": "figures", "docs": "docs/results.md",
-           "poll_s": "2"}
+           "results_dir": None, "figures_dir": None, "docs": None, "poll_s": "2"}
+
+
+def override_key(line: str) -> str:
+    """The key an override sets: ``seed`` for ``seed=0,1``, ``algo.prior`` for ``+algo.prior=x``."""
+    return line.partition("=")[0].lstrip("+~")
+
+
+def merge_overrides(*lists: Sequence[str]) -> list[str]:
+    """Concatenate override lists, a later override replacing an earlier one of the same key."""
+    out: dict[str, str] = {}
+    for lines in lists:
+        for line in lines:
+            out.pop(override_key(line), None)
+            out[override_key(line)] = line
+    return list(out.values())
+
+
+def reproduce_settings(profile: str) -> dict[str, Any]:
+    """``conf/reproduce/<profile>.yaml`` as ``{"outputs": {...}, "overrides": [...],
+    "experiments": {name: [...]}}`` (empty parts where the file or a part is absent)."""
+    from omegaconf import OmegaConf
+
+    path = ROOT / "conf" / "reproduce" / f"{profile}.yaml"
+    node = OmegaConf.to_container(OmegaConf.load(path)) if path.is_file() else {}
+    unknown = set(node) - {"outputs", "overrides", "experiments"}
+    if unknown:
+        raise SystemExit(f"error: {path.name}: unknown key `{sorted(unknown)[0]}` "
+                         "(valid: outputs, overrides, experiments)")
+    outputs = dict(node.get("outputs") or {})
+    bad = set(outputs) - set(OUTPUTS)
+    if bad:
+        raise SystemExit(f"error: {path.name}: unknown output `{sorted(bad)[0]}` "
+                         f"(valid: {', '.join(OUTPUTS)})")
+    return {"outputs": outputs, "overrides": [str(o) for o in node.get("overrides") or ()],
+            "experiments": {str(k): [str(o) for o in v or ()]
+                            for k, v in (node.get("experiments") or {}).items()}}
 
 
 def parse(argv: list[str]) -> tuple[dict[str, str], list[str]]:
@@ -56,6 +100,16 @@ def parse(argv: list[str]) -> tuple[dict[str, str], list[str]]:
     return opts, passthrough
 
 
+def resolve_outputs(opts: dict[str, str | None], settings: Mapping[str, Any]) -> dict[str, str]:
+    """``opts`` with each output folder given on the command line, else the profile's, else
+    :data:`OUTPUTS` (``docs=`` empty: no results page)."""
+    out = dict(opts)
+    for key, default in OUTPUTS.items():
+        if out.get(key) is None:
+            out[key] = settings["outputs"].get(key, default)
+    return out
+
+
 def _show(path: str | os.PathLike) -> str:
     """``path`` relative to the repository root when inside it."""
     p = Path(path).resolve()
@@ -69,12 +123,12 @@ def _tail(path: Path, n: int = 25) -> str:
         return ""
 
 
-def run_sweep(name: str, opts: dict[str, str], passthrough: list[str], keys: set[str],
+def run_sweep(name: str, opts: dict[str, str], overrides: list[str], keys: set[str],
               store, bar, log: Path) -> int:
     """One experiment's multirun as a subprocess; advances ``bar`` as records appear."""
     cmd = [sys.executable, "-m", "uavmec.sweep", "-m", f"+experiment={name}",
            f"profile={opts['profile']}", f"hydra.launcher.n_jobs={opts['n_jobs']}",
-           f"results_dir={opts['results_dir']}", *passthrough]
+           f"results_dir={opts['results_dir']}", *overrides]
     env = dict(os.environ, WANDB_MODE=os.environ.get("WANDB_MODE", "disabled"),
                HYDRA_FULL_ERROR="1")
     log.parent.mkdir(parents=True, exist_ok=True)
@@ -108,6 +162,8 @@ def _terminate(signum: int, frame) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     opts, passthrough = parse(sys.argv[1:] if argv is None else argv)
+    settings = reproduce_settings(opts["profile"])
+    opts = resolve_outputs(opts, settings)
     if argv is None:
         signal.signal(signal.SIGTERM, _terminate)
     t0 = time.perf_counter()
@@ -117,15 +173,17 @@ def main(argv: list[str] | None = None) -> int:
     from uavmec.experiments.runs import ResultStore, expand_experiment
 
     names = list(EXPERIMENTS) if opts["experiments"] == "all" else opts["experiments"].split(",")
-    unknown = [n for n in names if n not in EXPERIMENTS]
+    unknown = [n for n in [*names, *settings["experiments"]] if n not in EXPERIMENTS]
     if unknown:
         print(f"error: unknown experiment `{unknown[0]}`; choices: {', '.join(EXPERIMENTS)}",
               file=sys.stderr)
         return 2
     store = ResultStore(Path(opts["results_dir"]))
     profile = opts["profile"]
+    overrides = {n: merge_overrides(settings["overrides"], settings["experiments"].get(n, ()),
+                                    passthrough) for n in names}
     try:
-        plan = {n: expand_experiment(n, [f"profile={profile}", *passthrough]) for n in names}
+        plan = {n: expand_experiment(n, [f"profile={profile}", *overrides[n]]) for n in names}
     except Exception as err:  # Hydra composition or a refused value: before any work
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -142,14 +200,16 @@ def main(argv: list[str] | None = None) -> int:
     failures: list[tuple[str, Path]] = []
     if opts["aggregate_only"].lower() != "true":
         stamp = time.strftime("%Y%m%d-%H%M%S")
+        # largest first: a smaller experiment whose runs it shares is then only indexed
+        order = sorted(names, key=lambda n: -len({j.key for j in plan[n]}))
         with tqdm(total=len(keys), initial=len(cached), unit="run", desc="reproduce",
                   dynamic_ncols=True) as bar:
-            for name in names:
+            for name in order:
                 if {j.key for j in plan[name]} <= store.done_keys():
                     continue  # every run cached: indexed below without starting a sweep
                 bar.set_postfix_str(name)
                 log = store.root / "logs" / f"{stamp}-{profile}-{name}.log"
-                rc = run_sweep(name, opts, passthrough, keys, store, bar, log)
+                rc = run_sweep(name, opts, overrides[name], keys, store, bar, log)
                 if rc != 0:
                     failures.append((name, log))
                     bar.write(f"{name}: sweep failed (exit {rc}); log {_show(log)}\n{_tail(log)}")

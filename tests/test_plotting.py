@@ -141,16 +141,31 @@ def test_results_table_by_hand(small):
     assert "| quick | 64 | 10,134 | 30,720 | 972,864 |" in md
 
 
-def test_results_markdown_states_ratios_next_to_the_paper(small, tmp_path):
+def test_results_markdown_states_claims_with_verdicts(small, tmp_path):
     path = F.write_results_markdown(small, tmp_path / "docs" / "results.md",
                                     actor_presets={"quick": (64,)},
                                     figures={"Fig. 3": "figures/fig3.png"})
     text = path.read_text()
-    for want in ("FRL ≈ 38 % better", "FRL 36.4 % lower than MADDPG",
-                 "UAV compute ≈ 28 % better at high load", "UAV compute 30.0 % lower",
-                 "relay-only better below ≈ 16 devices", "NOMA better", "PD-NOMA 22.2 % lower",
-                 "frl: 8, maddpg: 2, greedy: 1", "![Fig. 3](figures/fig3.png)"):
+    # FRL vs MADDPG, default scenario, seeds 0, 1: 1 − 6/10 = 0.4, 1 − 8/12 = 1/3; mean 0.3667,
+    # s = 0.0471, half-width 12.706 · s / √2 = 0.4235: [−5.7, +79.0] %, inconclusive
+    assert ("| learned | default scenario | FRL vs MADDPG | 2 paired | 7.00 | 11.00 | +36.7 % | "
+            "[-5.7, +79.0] % |") in text
+    # UAV compute vs relay-only at K = 15: 1 − 6/9, 1 − 8/11: mean 0.3030, [−8.2, +68.8] %
+    assert ("| frl | K = 15 | UAV compute vs relay-only | 2 paired | 7.00 | 10.00 | +30.3 % | "
+            "[-8.2, +68.8] %") in text
+    # K = 9 has one seed: an effect, no interval, no verdict
+    assert ("| frl | K = 9 | UAV compute vs relay-only | 1 paired | 5.00 | 4.00 | -25.0 % | n/a | "
+            "n/a | **needs ≥ 2 seeds** |") in text
+    # PD-NOMA vs OFDMA: 1 − 6/8, 1 − 8/10: mean 0.225, [−9.3, +54.3] %
+    assert ("| frl | default scenario | PD-NOMA vs OFDMA | 2 paired | 7.00 | 9.00 | +22.5 % | "
+            "[-9.3, +54.3] %") in text
+    for want in ("FRL ≈ 38 % better", "UAV compute ≈ 28 % better at high load",
+                 "relay-only better below ≈ 16 devices", "NOMA better", "### Model claims",
+                 "### Learner claims", "frl: 8, maddpg: 2, greedy: 1",
+                 "![Fig. 3](figures/fig3.png)", "| BS / random | BS / greedy |"):
         assert want in text, want
+    assert text.count("| **inconclusive** |") == 3  # the three two-seed rows above
+    assert "| **agrees** |" not in text and "| **disagrees** |" not in text
 
 
 def test_reference_setting_without_default():

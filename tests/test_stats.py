@@ -90,7 +90,7 @@ def test_paired_compare_by_hand():
     half = 4.302653 * 0.1 / math.sqrt(3)
     assert e.paired and e.n == 3 and e.effect == pytest.approx(0.3)
     assert (e.low, e.high) == (pytest.approx(0.3 - half, abs=1e-6), pytest.approx(0.3 + half, abs=1e-6))
-    # paired t on the differences −4, −2, −3: t = −3/(1/√3) = −5.196, df 2 → p = 0.0351
+    # paired t on the per-seed differences: t = 0.3/(0.1/√3) = 5.196, df 2 → p = 0.0351
     assert e.p == pytest.approx(0.035099, abs=1e-5)
     assert e.mean_a == 7.0 and e.mean_b == 10.0
     assert verdict(e, expected_sign=1) == "agrees" and verdict(e, expected_sign=-1) == "disagrees"
@@ -102,9 +102,15 @@ def test_paired_compare_by_hand():
     assert one.effect == pytest.approx(0.4) and not one.has_ci and math.isnan(one.p)
     assert verdict(one, expected_sign=1) == "needs ≥ 2 seeds" == VERDICTS[3]
     assert verdict(None, expected_sign=1) == VERDICTS[3]
-    # equal differences: no spread, p from the sign alone (scipy would give NaN)
-    same = compare([6.0, 7.0], [8.0, 9.0], paired=True)
-    assert same.p == 0.0 and compare([6.0, 7.0], [6.0, 7.0], paired=True).p == 1.0
+    # equal per-seed ratios: no spread, p from the sign alone (scipy would give NaN)
+    same = compare([6.0, 7.0], [12.0, 14.0], paired=True)
+    assert same.p == 0.0 and same.low == same.high == pytest.approx(0.5)
+    assert compare([6.0, 7.0], [6.0, 7.0], paired=True).p == 1.0
+    # p < 0.05 exactly when the 95 % interval excludes 0 (same statistic)
+    for a, b in (([6.0, 8.0, 7.0], [10.0, 10.0, 10.0]), ([9.0, 11.0, 10.5], [10.0, 10.0, 10.0]),
+                 ([5.0, 6.0], [5.5, 7.5])):
+        e = compare(a, b, paired=True)
+        assert (e.p < 0.05) == (e.low > 0 or e.high < 0)
     with pytest.raises(ValueError):
         compare([1.0, 2.0], [1.0], paired=True)
 

@@ -55,6 +55,8 @@ from uavmec.env.config import EnvConfig
 __all__ = [
     "SCHEMA_VERSION",
     "ALGOS",
+    "POLICIES",
+    "policy_of",
     "RunRecord",
     "Curve",
     "Paired",
@@ -74,6 +76,9 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 ALGOS = ("frl", "maddpg", "random", "greedy", "static")
+POLICIES = ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static", "random")
+"""Policy names of :func:`policy_of`, in table order (a prior other than greedy reads
+``<algo>+<prior>-prior``)."""
 _DEFAULT_ENV = EnvConfig().to_dict()
 
 
@@ -115,9 +120,17 @@ class RunRecord:
             self._cfg = EnvConfig.from_dict(self.env)
         return self._cfg
 
+    @property
+    def policy(self) -> str:
+        """The policy that produced the record, :func:`policy_of` (``frl+prior``, …)."""
+        return policy_of(self)
+
     def get(self, key: str, default: Any = None) -> Any:
-        """Dotted lookup: ``"algo"``, ``"aoi_bs"``, ``"env.num_devices"`` (defaults filled),
-        ``"extra.lr"``, ``"eval_rewards.bs"``; ``default`` if absent."""
+        """Dotted lookup: ``"algo"``, ``"policy"`` (:func:`policy_of`), ``"aoi_bs"``,
+        ``"env.num_devices"`` (defaults filled), ``"extra.lr"``, ``"eval_rewards.bs"``;
+        ``default`` if absent."""
+        if key == "policy":
+            return policy_of(self)
         head, _, rest = key.partition(".")
         if head == "env":
             full = self.config.to_dict()
@@ -184,6 +197,20 @@ class RunRecord:
         if unknown:
             raise ValueError(f"{unknown[0]}: unknown record key; valid keys are {sorted(names)}")
         return cls(**dict(d))
+
+
+def policy_of(record: RunRecord) -> str:
+    """``algo``, with ``+prior`` for a learner trained as a residual on the greedy prior
+    (``algo.prior``, or the profile's ``learning.prior`` where the algo node leaves it
+    null; SPEC §10b), e.g. ``frl+prior``. Heuristics are their own name."""
+    if record.algo not in ("frl", "maddpg"):
+        return record.algo
+    prior = (record.extra.get("algo_config") or {}).get("prior")
+    if prior is None:
+        prior = ((record.extra.get("profile_config") or {}).get("learning") or {}).get("prior")
+    if prior in (None, "none"):
+        return record.algo
+    return f"{record.algo}+prior" if prior == "greedy" else f"{record.algo}+{prior}-prior"
 
 
 def make_record(*, algo: str, seed: int, cfg: EnvConfig, aoi_uav: float, aoi_bs: float,

@@ -9,8 +9,9 @@ print "n/a".
 A comparison of two policies or settings (:func:`compare`) is *paired by seed*
 when both sides were evaluated on the same episodes (same seed, same scenario
 draws): the effect is the mean over seeds of the per-seed relative difference
-1 − a_s/b_s with its Student-t interval, and the p-value is scipy's paired t-test
-(``ttest_rel``) on the values. Otherwise (e.g. different numbers of devices,
+1 − a_s/b_s with its Student-t interval, and the p-value is the paired t-test on
+those per-seed differences (``scipy.stats.ttest_1samp`` against 0), so that
+p < 0.05 exactly when the 95 % interval excludes 0. Otherwise (e.g. different numbers of devices,
 whose episodes differ) it is unpaired: the effect is 1 − mean(a)/mean(b) with a
 Welch interval on the difference of the means, scaled by mean(b), and Welch's
 t-test (``ttest_ind(equal_var=False)``). :func:`verdict` reads the interval:
@@ -22,6 +23,7 @@ verdict.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
@@ -150,7 +152,7 @@ def compare(a: Sequence[float], b: Sequence[float], *, paired: bool,
 
     Paired (``a[i]`` and ``b[i]`` share the seed and episodes): the effect is the
     mean of ``1 − a[i]/b[i]`` with its Student-t interval (:func:`mean_ci`), the
-    p-value ``scipy.stats.ttest_rel(a, b)``. Unpaired: ``1 − mean(a)/mean(b)``, the
+    p-value the paired t-test of those differences, ``scipy.stats.ttest_1samp(d, 0)``. Unpaired: ``1 − mean(a)/mean(b)``, the
     Welch–Satterthwaite interval of ``mean(b) − mean(a)`` divided by ``mean(b)``,
     and ``scipy.stats.ttest_ind(a, b, equal_var=False)``. With fewer than 2 values
     (per side, or pairs) the interval and p are NaN.
@@ -168,14 +170,16 @@ def compare(a: Sequence[float], b: Sequence[float], *, paired: bool,
     if paired:
         if len(xa) != len(xb):
             raise ValueError(f"paired comparison needs equal lengths, got {len(xa)} and {len(xb)}")
-        ci = mean_ci([1.0 - x / y for x, y in zip(xa, xb)], confidence=confidence)
+        ratios = [1.0 - x / y for x, y in zip(xa, xb)]
+        ci = mean_ci(ratios, confidence=confidence)
         p = nan
-        if len(xa) >= 2:
-            diff = [x - y for x, y in zip(xa, xb)]
-            if all(d == diff[0] for d in diff):  # no spread: scipy would return NaN
-                p = 1.0 if diff[0] == 0 else 0.0
+        if len(ratios) >= 2:
+            if all(r == ratios[0] for r in ratios):  # no spread: scipy would return NaN
+                p = 1.0 if ratios[0] == 0 else 0.0
             else:
-                p = float(_st.ttest_rel(xa, xb).pvalue)
+                with warnings.catch_warnings():  # scipy warns on nearly identical data
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    p = float(_st.ttest_1samp(ratios, 0.0).pvalue)
         return Effect(ci.mean, ci.low, ci.high, p, len(xa), True, ma, mb, confidence)
     effect = 1.0 - ma / mb
     n = min(len(xa), len(xb))
@@ -189,7 +193,9 @@ def compare(a: Sequence[float], b: Sequence[float], *, paired: bool,
                       confidence)
     df = (va + vb) ** 2 / (va ** 2 / (len(xa) - 1) + vb ** 2 / (len(xb) - 1))
     half = student_t_ppf(0.5 * (1.0 + confidence), df) * se / abs(mb)
-    p = float(_st.ttest_ind(xa, xb, equal_var=False).pvalue)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        p = float(_st.ttest_ind(xa, xb, equal_var=False).pvalue)
     return Effect(effect, effect - half, effect + half, p, n, False, ma, mb, confidence)
 
 

@@ -52,9 +52,10 @@ from uavmec.env.config import ConfigError, EnvConfig
 from uavmec.io import atomic_write_json, canonical
 
 __all__ = [
-    "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "KEY_VERSION",
+    "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "PRIOR_ALGOS", "KEY_VERSION",
     "RunSpec", "Job", "ResultStore", "spec_from_cfg", "canonical", "resolve_path", "profile_label",
     "expand", "expand_experiment", "list_experiments", "run_job", "cached_job", "compose_context",
+    "code_version",
 ]
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -65,11 +66,19 @@ HEURISTIC_ALGOS = ("random", "greedy", "static")
 KEY_VERSION = 1
 """Bumped when a change of the code makes old records incomparable."""
 
-# Heuristics are `algo` options of the sweep app only (the training CLI refuses them):
+PRIOR_ALGOS = {"frl_prior": "frl", "maddpg_prior": "maddpg"}
+"""Sweep-app ``algo`` options: the learner of ``conf/algo/<value>.yaml`` with ``prior: greedy``
+(the same node, so the same key, as ``algo=<value> algo.prior=greedy``)."""
+
+# Heuristics and the prior variants are `algo` options of the sweep app only (the
+# training CLI refuses the former and spells the latter `algo.prior=greedy`):
 # registered here rather than as conf/algo/*.yaml files.
 _cs = ConfigStore.instance()
 for _name in HEURISTIC_ALGOS:
     _cs.store(group="algo", name=_name, node={"name": _name})
+for _name, _base in PRIOR_ALGOS.items():
+    _node = OmegaConf.to_container(OmegaConf.load(CONF_DIR / "algo" / f"{_base}.yaml"))
+    _cs.store(group="algo", name=_name, node={**_node, "prior": "greedy"})
 
 
 def resolve_path(path: str | os.PathLike) -> Path:
@@ -99,6 +108,19 @@ class RunSpec:
         return self.algo in LEARNED_ALGOS
 
     @property
+    def policy(self) -> str:
+        """``algo``, or ``<algo>+prior`` for a residual on the greedy prior (as
+        :func:`~uavmec.analysis.results.policy_of` names its record)."""
+        if not self.learned:
+            return self.algo
+        prior = self.algo_config.get("prior")
+        if prior is None:
+            prior = (self.profile.get("learning") or {}).get("prior")
+        if prior in (None, "none"):
+            return self.algo
+        return f"{self.algo}+prior" if prior == "greedy" else f"{self.algo}+{prior}-prior"
+
+    @property
     def eval_episodes(self) -> int:
         return int(self.profile["eval_episodes"])
 
@@ -126,7 +148,7 @@ class RunSpec:
         """Short human description, e.g. ``frl K=15 F=4 L=3 noma=2 seed=0``."""
         e = self.env
         mode = "" if e.uav_compute else " relay-only"
-        return (f"{self.algo} K={e.num_devices} F={e.hop1_subcarriers} L={e.hop2_subcarriers} "
+        return (f"{self.policy} K={e.num_devices} F={e.hop1_subcarriers} L={e.hop2_subcarriers} "
                 f"noma={e.noma_users}{mode} seed={self.seed}")
 
 
@@ -310,6 +332,23 @@ def expand_experiment(name: str, overrides: Sequence[str] = (), *,
 
 
 # ----------------------------------------------------------------------------- one job
+def code_version(root: str | os.PathLike = ROOT) -> str:
+    """The commit the code runs at: ``git rev-parse HEAD`` of ``root``, with ``+dirty``
+    when tracked files differ from it; ``unknown`` outside a git checkout."""
+    import subprocess
+
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                              timeout=30, check=True).stdout.strip()
+
+    try:
+        head = git("rev-parse", "HEAD")
+        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return f"{head}+dirty" if dirty else head
+
+
 def _machine() -> str:
     return f"{platform.machine()} {platform.processor() or platform.system()}, {os.cpu_count()} CPUs"
 
@@ -423,6 +462,7 @@ def run_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None) -> dict[
     else:
         rec = _heuristic_record(spec, cfg, experiment)
     rec.extra["job_wall_s"] = time.perf_counter() - t0
+    rec.extra["commit"] = code_version()
     store.save(key, rec)
     store.add_to_index(spec.profile_name, experiment, key, info)
     if spec.learned and not bool(cfg.get("keep_checkpoints", False)):

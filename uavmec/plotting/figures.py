@@ -2,9 +2,16 @@
 
 Each ``figN_*`` function takes a list of :class:`~uavmec.analysis.results.RunRecord`
 and an output stem (path without suffix) and writes ``<stem>.png`` and
-``<stem>.pdf``; it returns both paths. Curves are means over seeds with shaded
+``<stem>.pdf``; it returns both paths. Curves are means over seeds with light
 95 % confidence bands (no band where a point has one seed). Reference curves —
-``random``, ``greedy``, the lower bound — are drawn when records for them exist.
+``random``, ``greedy``, ``static``, the lower bound — are drawn when records for
+them exist.
+
+One style per policy across every figure (:data:`POLICY_STYLE`: colour and
+marker; the lower bound is black without markers); where a figure has several
+settings per policy (F, the access scheme, UAV compute or relay-only) the line
+style tells them apart, solid for the default scenario's value. Each figure has
+one legend, outside the axes (right), so that no curve is hidden.
 
 Figures are built with :class:`matplotlib.figure.Figure` and the Agg canvas, so
 nothing is displayed and no global pyplot state or backend is touched.
@@ -24,11 +31,12 @@ from typing import Any, Callable, Mapping, Sequence
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
 from uavmec.analysis.overhead import overhead_markdown
-from uavmec.analysis.results import (Curve, RunRecord, aggregate_curves, env_diff,
-                                     filter_records, headline_claims, reward_curves)
+from uavmec.analysis.results import (POLICIES, Curve, RunRecord, aggregate_curves, env_diff,
+                                     filter_records, reward_curves)
 from uavmec.analysis.stats import group_by, mean_ci, sort_key
 from uavmec.env.config import EnvConfig
 
@@ -39,45 +47,78 @@ __all__ = [
     "fig4_uav_compute",
     "fig5_aoi_vs_hop2",
     "fig6_bs_aoi_vs_hop2_algos",
+    "fig8_policies_vs_devices",
     "fig7_tables",
     "results_table_markdown",
     "reference_setting",
     "results_markdown",
     "write_results_markdown",
+    "POLICY_STYLE",
+    "BOUND_STYLE",
     "ALGO_STYLE",
+    "style_of",
 ]
 
 Paths = tuple[Path, Path]
 
-ALGO_STYLE: dict[str, dict[str, Any]] = {
-    "frl": {"color": "C0", "linestyle": "-", "marker": "o", "label": "FRL"},
-    "maddpg": {"color": "C1", "linestyle": "-", "marker": "s", "label": "MADDPG"},
-    "greedy": {"color": "C2", "linestyle": "--", "marker": "^", "label": "greedy"},
-    "static": {"color": "C4", "linestyle": "-.", "marker": "v", "label": "static"},
-    "random": {"color": "C7", "linestyle": ":", "marker": "x", "label": "random"},
+POLICY_STYLE: dict[str, dict[str, Any]] = {
+    # learned: saturated colours, filled markers; heuristics: muted colours
+    "frl": {"color": "#1f77b4", "marker": "o", "label": "FRL"},
+    "frl+prior": {"color": "#17becf", "marker": "D", "label": "FRL + greedy prior"},
+    "maddpg": {"color": "#d62728", "marker": "s", "label": "MADDPG"},
+    "maddpg+prior": {"color": "#e377c2", "marker": "P", "label": "MADDPG + greedy prior"},
+    "greedy": {"color": "#2ca02c", "marker": "^", "label": "greedy"},
+    "static": {"color": "#9467bd", "marker": "v", "label": "static"},
+    "random": {"color": "#7f7f7f", "marker": "x", "label": "random"},
 }
-BOUND_STYLE = {"color": "k", "linestyle": (0, (1, 1)), "marker": None, "label": "lower bound"}
+"""The one colour and marker of each policy (:func:`~uavmec.analysis.results.policy_of`),
+used by every figure."""
+BOUND_STYLE: dict[str, Any] = {"color": "k", "marker": None, "label": "lower bound"}
+ALGO_STYLE = POLICY_STYLE  # the name before policies (algo + prior) had their own styles
+LEARNED = ("frl", "frl+prior", "maddpg", "maddpg+prior")
+LINESTYLES = ("-", "--", "-.", ":")
+BAND_ALPHA = 0.12
 TIER = {"aoi_uav": "mean AoI at the UAVs (slots)", "aoi_bs": "mean AoI at the BS (slots)"}
 XLABEL = {"env.num_devices": "number of devices K",
-          "env.hop1_subcarriers": "hop-1 subcarriers F",
-          "env.hop2_subcarriers": "hop-2 subcarriers L"}
+          "env.hop1_subcarriers": "hop-1 subcarriers F (20 MHz each)",
+          "env.hop2_subcarriers": "hop-2 subcarriers L (20 MHz each)"}
+_DEFAULT_ENV = EnvConfig().to_dict()
+
+
+def style_of(policy: str) -> dict[str, Any]:
+    """Colour, marker and label of ``policy`` (a grey fallback for an unknown name)."""
+    return POLICY_STYLE.get(policy, {"color": "0.4", "marker": ".", "label": policy})
 
 
 # ----------------------------------------------------------------------------- helpers
-def _figure(ncols: int, *, width: float = 5.0, height: float = 3.8) -> tuple[Figure, list]:
-    fig = Figure(figsize=(width * ncols, height), layout="constrained")
+def _figure(ncols: int, *, width: float = 4.6, height: float = 3.6,
+            legend_width: float = 2.2) -> tuple[Figure, list]:
+    fig = Figure(figsize=(width * ncols + legend_width, height), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, ncols, squeeze=False)[0]
     return fig, list(axes)
 
 
 def _save(fig: Figure, out_stem: str | Path) -> Paths:
+    _legend(fig)
     stem = Path(out_stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     png, pdf = Path(f"{stem}.png"), Path(f"{stem}.pdf")
     fig.savefig(png, dpi=150)
     fig.savefig(pdf)
     return png, pdf
+
+
+def _legend(fig: Figure) -> None:
+    """One legend for the whole figure, outside the axes on the right (duplicates merged)."""
+    seen: dict[str, Any] = {}
+    for ax in fig.axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if not lab.startswith("_"):
+                seen.setdefault(lab, h)
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="outside right upper", fontsize=7,
+                   frameon=False)
 
 
 def _no_data(ax, what: str) -> None:
@@ -87,14 +128,34 @@ def _no_data(ax, what: str) -> None:
 
 
 def _draw(ax, curve: Curve, *, color: Any, linestyle: Any = "-", marker: Any = None,
-          label: str | None = None, linewidth: float = 1.6, alpha: float = 0.2) -> None:
-    """Mean line and, where the half-width is finite, a shaded CI band."""
+          label: str | None = None, linewidth: float = 1.6, alpha: float = BAND_ALPHA) -> None:
+    """Mean line and, where the half-width is finite, a light CI band under the lines."""
     ax.plot(curve.x, curve.mean, color=color, linestyle=linestyle, marker=marker,
-            markersize=4, linewidth=linewidth, label=label)
+            markersize=4.5, linewidth=linewidth, label=label, zorder=3)
     lo = [m - h if math.isfinite(h) else m for m, h in zip(curve.mean, curve.half_width)]
     hi = [m + h if math.isfinite(h) else m for m, h in zip(curve.mean, curve.half_width)]
     if any(math.isfinite(h) and h > 0 for h in curve.half_width):
-        ax.fill_between(curve.x, lo, hi, color=color, alpha=alpha, linewidth=0)
+        ax.fill_between(curve.x, lo, hi, color=color, alpha=alpha, linewidth=0, zorder=1)
+
+
+def _draw_policy(ax, curve: Curve, policy: str, *, linestyle: Any = "-",
+                 label: str | None = None) -> None:
+    st = style_of(policy)
+    _draw(ax, curve, color=st["color"], marker=st["marker"], linestyle=linestyle,
+          label=label or st["label"], linewidth=1.8 if policy in LEARNED else 1.2)
+
+
+def _draw_bound(ax, curve: Curve, *, linestyle: Any = (0, (1, 1)), label: str | None = None) -> None:
+    _draw(ax, curve, color=BOUND_STYLE["color"], linestyle=linestyle, linewidth=1.0,
+          label=label or BOUND_STYLE["label"])
+
+
+def _series_linestyles(key: str, values: Sequence[Any]) -> dict[Any, Any]:
+    """Solid for the default scenario's value of ``key``, then dashed, dash-dot, dotted."""
+    name = key.split(".", 1)[1] if key.startswith("env.") else key
+    default = _DEFAULT_ENV.get(name)
+    rest = iter(LINESTYLES[1:] * 4)
+    return {v: "-" if v == default else next(rest) for v in values}
 
 
 def _bound_curves(records: Sequence[RunRecord], *, x: str,
@@ -109,10 +170,8 @@ def _finish(ax, *, xlabel: str, ylabel: str, title: str | None = None,
     if integer_x:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if title:
-        ax.set_title(title)
+        ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
 
 
 def _select(records: Sequence[RunRecord], where: Mapping[str, Any] | None) -> list[RunRecord]:
@@ -140,32 +199,25 @@ def _check_pooling(records: Sequence[RunRecord], *, keys: Sequence[str], what: s
 
 
 def _series_plot(ax, records: Sequence[RunRecord], *, x: str, y: str, series: str,
-                 algos: Sequence[str], series_label: Callable[[Any], str],
-                 series_color: Callable[[int, Any], Any] | None, bound: bool) -> bool:
-    """Curves keyed by (algo, series value); colour by series (or algo), style by algo."""
-    _check_pooling(filter_records(records, {"algo": set(algos)}), keys=("algo", series, x),
+                 policies: Sequence[str], series_label: Callable[[Any], str],
+                 bound: bool) -> bool:
+    """Curves keyed by (policy, series value): colour and marker by policy, line style by
+    series value; the bound per series value in black."""
+    _check_pooling(filter_records(records, {"policy": set(policies)}), keys=("policy", series, x),
                    what=f"{y} vs {x}")
-    curves = aggregate_curves(records, x=x, y=y, curve=("algo", series),
-                              where={"algo": set(algos)})
+    curves = aggregate_curves(records, x=x, y=y, curve=("policy", series),
+                              where={"policy": set(policies)})
     values = sorted({k[1] for k in curves}, key=sort_key)
-    multi_algo = len({k[0] for k in curves}) > 1
-    for (algo, sval), c in curves.items():
-        st = ALGO_STYLE[algo]
-        i = values.index(sval)
-        color = series_color(i, sval) if series_color else st["color"]
-        label = series_label(sval)
-        if multi_algo or series_color is None:
-            label = f"{st['label']}, {label}"
-        _draw(ax, c, color=color, linestyle=st["linestyle"], marker=st["marker"], label=label,
-              linewidth=1.8 if algo in ("frl", "maddpg") else 1.1)
+    ls = _series_linestyles(series, values)
+    order = {p: i for i, p in enumerate(POLICIES)}
+    for (pol, sval), c in sorted(curves.items(), key=lambda kv: (order.get(kv[0][0], 99),
+                                                                 sort_key(kv[0][1]))):
+        _draw_policy(ax, c, pol, linestyle=ls[sval],
+                     label=f"{style_of(pol)['label']}, {series_label(sval)}")
     if bound:
         for (sval,), c in _bound_curves(records, x=x, curve=(series,)).items():
-            if sval not in values:
-                continue
-            i = values.index(sval)
-            color = series_color(i, sval) if series_color else "k"
-            _draw(ax, c, color=color, linestyle=BOUND_STYLE["linestyle"], linewidth=1.0,
-                  label=f"bound, {series_label(sval)}")
+            if sval in values:
+                _draw_bound(ax, c, linestyle=ls[sval], label=f"bound, {series_label(sval)}")
     return bool(curves)
 
 
@@ -176,34 +228,37 @@ def fig1_rewards(records: Sequence[RunRecord], out_stem: str | Path, *,
                  where: Mapping[str, Any] | None = None, smooth: int = 1) -> Paths:
     """Fig. 1: return per training episode, FRL vs MADDPG; (a) UAV agents (mean), (b) BS.
 
-    Reference policies (no training) are horizontal bands at their mean evaluation
-    return (``eval_rewards``). ``smooth`` > 1 applies a trailing moving average of
-    that many episodes to the mean and the band.
+    ``algos`` and ``references`` are policy names. Reference policies (no training)
+    are horizontal dashed lines at their mean evaluation return (``eval_rewards``)
+    with a light band. ``smooth`` > 1 applies a trailing moving average of that many
+    episodes to the mean and the band.
     """
     recs = _select(records, where)
-    _check_pooling([r for r in recs if r.algo in algos and r.train_rewards], keys=("algo",),
+    _check_pooling([r for r in recs if r.policy in algos and r.train_rewards], keys=("policy",),
                    what="training return")
     fig, axes = _figure(2)
-    for ax, group, title in zip(axes, ("uav", "bs"), ("(a) UAV agents", "(b) BS agent")):
-        curves = reward_curves(recs, group=group, curve=("algo",), where={"algo": set(algos)})
-        for (algo,), c in curves.items():
+    for ax, group, title in zip(axes, ("uav", "bs"), ("(a) UAV agents (mean)", "(b) BS agent")):
+        curves = reward_curves(recs, group=group, curve=("policy",), where={"policy": set(algos)})
+        for (pol,), c in curves.items():
             if smooth > 1:
                 c = _smooth(c, smooth)
-            _draw(ax, c, **ALGO_STYLE[algo])
-        for algo in references:
-            vals = [r.get(f"eval_rewards.{group}") for r in recs if r.algo == algo]
+            _draw_policy(ax, c, pol)
+        for pol in references:
+            vals = [r.get(f"eval_rewards.{group}") for r in recs if r.policy == pol]
             vals = [v for v in vals if v is not None]
             if not vals:
                 continue
             ci = mean_ci(vals)
-            st = ALGO_STYLE[algo]
-            ax.axhline(ci.mean, color=st["color"], linestyle=st["linestyle"],
-                       linewidth=1.0, label=f"{st['label']} (eval)")
+            st = style_of(pol)
+            ax.axhline(ci.mean, color=st["color"], linestyle="--", linewidth=1.0,
+                       label=f"{st['label']} (evaluation)", zorder=2)
             if math.isfinite(ci.half_width):
-                ax.axhspan(ci.low, ci.high, color=st["color"], alpha=0.12, linewidth=0)
+                ax.axhspan(ci.low, ci.high, color=st["color"], alpha=BAND_ALPHA, linewidth=0,
+                           zorder=1)
         if not curves:
             _no_data(ax, f"train_rewards[{group!r}] of {', '.join(algos)}")
-        _finish(ax, xlabel="training episode", ylabel="return per episode", title=title)
+        _finish(ax, xlabel="training episode (100 slots)",
+                ylabel="return per episode (sum of slot rewards)", title=title)
     return _save(fig, out_stem)
 
 
@@ -218,22 +273,27 @@ def _smooth(c: Curve, window: int) -> Curve:
     return Curve(c.x, avg(c.mean), avg(c.half_width), c.n)
 
 
+UAV_COLORS = ("#8c510a", "#01665e", "#762a83", "#b35806", "#1b7837", "#c51b7d", "#4d4d4d",
+              "#2166ac", "#b2182b", "#5aae61")
+"""Colours of the UAVs in fig. 2 (dark, apart from the policy colours)."""
+
+
 def fig2_trajectories(records: Sequence[RunRecord], out_stem: str | Path, *,
                       num_devices: Sequence[int] = (9, 18),
                       algos: Sequence[str] = ("frl", "maddpg", "greedy", "static", "random"),
                       where: Mapping[str, Any] | None = None) -> Paths:
     """Fig. 2: UAV trajectories for K = 9 and K = 18 devices (one panel each).
 
-    Per K the first record with a trajectory is drawn, preferring ``algos`` in
-    order and then the lowest seed: devices (×), the BS (▲), each UAV's path from
-    its start (○) to its end (□), and the coverage circle (radius r_max) around
-    each final position.
+    Per K the first record with a trajectory is drawn, preferring the policies
+    ``algos`` in order and then the lowest seed: devices (×), the BS (▲), each UAV's
+    path from its start (○) to its end (□), and the coverage circle (radius r_max)
+    around each final position.
     """
     recs = [r for r in _select(records, where) if r.trajectory is not None]
-    fig, axes = _figure(len(num_devices), width=4.6, height=4.6)
+    fig, axes = _figure(len(num_devices), width=4.2, height=4.2, legend_width=1.4)
     for ax, k in zip(axes, num_devices):
-        cands = [r for r in recs if r.get("env.num_devices") == k and r.algo in algos]
-        cands.sort(key=lambda r: (list(algos).index(r.algo), r.seed))
+        cands = [r for r in recs if r.get("env.num_devices") == k and r.policy in algos]
+        cands.sort(key=lambda r: (list(algos).index(r.policy), r.seed))
         if not cands:
             _no_data(ax, f"a trajectory with K = {k}")
             ax.set_title(f"K = {k}")
@@ -251,7 +311,7 @@ def fig2_trajectories(records: Sequence[RunRecord], out_stem: str | Path, *,
         for j in range(m):
             xs = [step[j][0] for step in path]
             ys = [step[j][1] for step in path]
-            color = f"C{j % 10}"
+            color = UAV_COLORS[j % len(UAV_COLORS)]
             ax.plot(xs, ys, color=color, linewidth=1.4, label=f"UAV {j + 1}")
             ax.plot(xs[0], ys[0], marker="o", color=color, markersize=5)
             ax.plot(xs[-1], ys[-1], marker="s", color=color, markersize=5)
@@ -263,60 +323,55 @@ def fig2_trajectories(records: Sequence[RunRecord], out_stem: str | Path, *,
         ax.set_ylim(0, area)
         ax.set_aspect("equal")
         _finish(ax, xlabel="x (m)", ylabel="y (m)", integer_x=False,
-                title=f"K = {k} ({ALGO_STYLE[r.algo]['label']}, seed {r.seed}, {len(path)} steps)")
+                title=f"K = {k} ({style_of(r.policy)['label']}, seed {r.seed}, {len(path)} steps)")
+    handles = [Line2D([], [], marker="o", color="0.3", linestyle="", label="start"),
+               Line2D([], [], marker="s", color="0.3", linestyle="", label="end"),
+               Line2D([], [], color="0.3", linestyle="--", linewidth=0.7,
+                      label="coverage (r_max)")]
+    for h in handles:  # empty lines: legend entries of the figure legend only
+        axes[0].add_line(h)
     return _save(fig, out_stem)
 
 
 def fig3_aoi_vs_devices(records: Sequence[RunRecord], out_stem: str | Path, *,
                         algo: str = "frl", references: Sequence[str] = ("random", "greedy"),
                         where: Mapping[str, Any] | None = None) -> Paths:
-    """Fig. 3: mean AoI at the UAVs (a) and at the BS (b) vs K, one colour per F.
+    """Fig. 3: mean AoI at the UAVs (a) and at the BS (b) vs K, one line style per F.
 
-    ``algo`` is drawn solid; ``references`` in their own line styles with the same
-    colour per F; the lower bound per F (dotted) in panel (b).
+    ``algo`` and ``references`` (policy names) in their own colours; F = 4 (the
+    default) solid, other F dashed; the lower bound per F (black) in panel (b).
     """
     recs = _select(records, where)
     fig, axes = _figure(2)
     for ax, y, title in zip(axes, ("aoi_uav", "aoi_bs"), ("(a) UAV tier", "(b) BS tier")):
         ok = _series_plot(ax, recs, x="env.num_devices", y=y, series="env.hop1_subcarriers",
-                          algos=(algo, *references), series_label=lambda v: f"F = {v}",
-                          series_color=lambda i, v: f"C{i % 10}", bound=(y == "aoi_bs"))
+                          policies=(algo, *references), series_label=lambda v: f"F = {v}",
+                          bound=(y == "aoi_bs"))
         if not ok:
             _no_data(ax, f"{algo} vs K")
         _finish(ax, xlabel=XLABEL["env.num_devices"], ylabel=TIER[y], title=title)
     return _save(fig, out_stem)
 
 
+def _mode(compute: Any) -> str:
+    return "UAV compute" if compute else "relay-only"
+
+
 def fig4_uav_compute(records: Sequence[RunRecord], out_stem: str | Path, *,
                      algos: Sequence[str] = ("frl", "maddpg"),
                      references: Sequence[str] = ("greedy",),
                      where: Mapping[str, Any] | None = None) -> Paths:
-    """Fig. 4: AoI vs K with UAV compute (solid) and relay-only (dashed), per algorithm.
+    """Fig. 4: AoI vs K with UAV compute (solid) and relay-only (dashed), per policy.
 
     Panels: (a) UAV tier, (b) BS tier with the lower bound of each mode.
     """
     recs = _select(records, where)
     fig, axes = _figure(2)
     for ax, y, title in zip(axes, ("aoi_uav", "aoi_bs"), ("(a) UAV tier", "(b) BS tier")):
-        sel = {"algo": set(algos) | set(references)}
-        if y == "aoi_uav":
-            _check_pooling(filter_records(recs, sel),
-                           keys=("algo", "env.uav_compute", "env.num_devices"), what="fig. 4")
-        curves = aggregate_curves(recs, x="env.num_devices", y=y,
-                                  curve=("algo", "env.uav_compute"), where=sel)
-        for (a, compute), c in curves.items():
-            st = ALGO_STYLE[a]
-            _draw(ax, c, color=st["color"], marker=st["marker"],
-                  linestyle="-" if compute else "--",
-                  linewidth=1.8 if a in algos else 1.0,
-                  label=f"{st['label']}, {'UAV compute' if compute else 'relay-only'}")
-        if y == "aoi_bs":
-            for (compute,), c in _bound_curves(recs, x="env.num_devices",
-                                               curve=("env.uav_compute",)).items():
-                _draw(ax, c, color="k", linestyle=(0, (1, 1)) if compute else (0, (3, 2)),
-                      linewidth=1.0,
-                      label=f"bound, {'UAV compute' if compute else 'relay-only'}")
-        if not curves:
+        ok = _series_plot(ax, recs, x="env.num_devices", y=y, series="env.uav_compute",
+                          policies=(*algos, *references), series_label=_mode,
+                          bound=(y == "aoi_bs"))
+        if not ok:
             _no_data(ax, "AoI vs K with and without UAV compute")
         _finish(ax, xlabel=XLABEL["env.num_devices"], ylabel=TIER[y], title=title)
     return _save(fig, out_stem)
@@ -329,7 +384,7 @@ def _access(n: Any) -> str:
 def fig5_aoi_vs_hop2(records: Sequence[RunRecord], out_stem: str | Path, *,
                      algo: str = "frl", references: Sequence[str] = ("greedy",),
                      where: Mapping[str, Any] | None = None) -> Paths:
-    """Fig. 5: AoI vs L, PD-NOMA (noma_users = 2) vs OFDMA (noma_users = 1).
+    """Fig. 5: AoI vs L, PD-NOMA (noma_users = 2, solid) vs OFDMA (noma_users = 1, dashed).
 
     Panels: (a) UAV tier, (b) BS tier (with the lower bound per access scheme).
     """
@@ -337,12 +392,26 @@ def fig5_aoi_vs_hop2(records: Sequence[RunRecord], out_stem: str | Path, *,
     fig, axes = _figure(2)
     for ax, y, title in zip(axes, ("aoi_uav", "aoi_bs"), ("(a) UAV tier", "(b) BS tier")):
         ok = _series_plot(ax, recs, x="env.hop2_subcarriers", y=y, series="env.noma_users",
-                          algos=(algo, *references), series_label=_access,
-                          series_color=lambda i, v: f"C{i % 10}", bound=(y == "aoi_bs"))
+                          policies=(algo, *references), series_label=_access,
+                          bound=(y == "aoi_bs"))
         if not ok:
             _no_data(ax, f"{algo} vs L")
         _finish(ax, xlabel=XLABEL["env.hop2_subcarriers"], ylabel=TIER[y], title=title)
     return _save(fig, out_stem)
+
+
+def _policy_curves(ax, records: Sequence[RunRecord], *, x: str, policies: Sequence[str],
+                   what: str) -> bool:
+    """BS AoI vs ``x``, one curve per policy (solid), and the lower bound (black, dotted)."""
+    sel = filter_records(records, {"policy": set(policies)})
+    _check_pooling(sel, keys=("policy", x), what=what)
+    curves = aggregate_curves(sel, x=x, y="aoi_bs", curve=("policy",))
+    order = {p: i for i, p in enumerate(POLICIES)}
+    for (pol,), c in sorted(curves.items(), key=lambda kv: order.get(kv[0][0], 99)):
+        _draw_policy(ax, c, pol)
+    for _, c in _bound_curves(sel, x=x, curve=()).items():
+        _draw_bound(ax, c)
+    return bool(curves)
 
 
 def fig6_bs_aoi_vs_hop2_algos(records: Sequence[RunRecord], out_stem: str | Path, *,
@@ -355,18 +424,27 @@ def fig6_bs_aoi_vs_hop2_algos(records: Sequence[RunRecord], out_stem: str | Path
     fig, axes = _figure(len(noma_users))
     for i, (ax, n) in enumerate(zip(axes, noma_users)):
         sub = filter_records(recs, {"env.noma_users": n})
-        _check_pooling(filter_records(sub, {"algo": set(algos) | set(references)}),
-                       keys=("algo", "env.hop2_subcarriers"), what=f"fig. 6 ({_access(n)})")
-        curves = aggregate_curves(sub, x="env.hop2_subcarriers", y="aoi_bs", curve=("algo",),
-                                  where={"algo": set(algos) | set(references)})
-        for (a,), c in curves.items():
-            _draw(ax, c, **ALGO_STYLE[a], linewidth=1.8 if a in algos else 1.0)
-        for _, c in _bound_curves(sub, x="env.hop2_subcarriers", curve=()).items():
-            _draw(ax, c, **BOUND_STYLE, linewidth=1.0)
-        if not curves:
+        if not _policy_curves(ax, sub, x="env.hop2_subcarriers", policies=(*algos, *references),
+                              what=f"fig. 6 ({_access(n)})"):
             _no_data(ax, f"BS AoI vs L with noma_users = {n}")
         _finish(ax, xlabel=XLABEL["env.hop2_subcarriers"], ylabel=TIER["aoi_bs"],
                 title=f"({chr(ord('a') + i)}) {_access(n)}")
+    return _save(fig, out_stem)
+
+
+def fig8_policies_vs_devices(records: Sequence[RunRecord], out_stem: str | Path, *,
+                             policies: Sequence[str] = ("frl", "frl+prior", "maddpg",
+                                                        "maddpg+prior", "greedy", "static",
+                                                        "random"),
+                             where: Mapping[str, Any] | None = None) -> Paths:
+    """Fig. 8 (not in the paper): BS AoI vs K for every policy and the lower bound, one axis."""
+    recs = _select(records, where)
+    fig, axes = _figure(1, width=5.4, height=4.0)
+    if not _policy_curves(axes[0], recs, x="env.num_devices", policies=policies,
+                          what="fig. 8"):
+        _no_data(axes[0], "BS AoI vs K")
+    _finish(axes[0], xlabel=XLABEL["env.num_devices"], ylabel=TIER["aoi_bs"],
+            title="BS AoI vs K, every policy")
     return _save(fig, out_stem)
 
 
@@ -375,17 +453,44 @@ def _fmt(ci_mean: float, hw: float) -> str:
     return f"{ci_mean:.2f} ± {hw:.2f}" if math.isfinite(hw) else f"{ci_mean:.2f} ± n/a"
 
 
-def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = ("algo",),
-                           where: Mapping[str, Any] | None = None) -> str:
+def _ratio_cells(recs: Sequence[RunRecord], by: Sequence[str], key: tuple,
+                 references: Sequence[str]) -> list[str]:
+    """Per reference policy, the mean ± CI over seeds of BS AoI / the reference's BS AoI of
+    the same seed and group (the policy column of ``by`` replaced by the reference)."""
+    pcol = next((i for i, k in enumerate(by) if k in ("policy", "algo")), None)
+    cells = []
+    for ref in references:
+        if pcol is None:
+            cells.append("–")
+            continue
+        rkey = key[:pcol] + (ref,) + key[pcol + 1:]
+        mine = {r.seed: r.aoi_bs for r in recs if tuple(r.get(k) for k in by) == key}
+        theirs = {r.seed: r.aoi_bs for r in recs
+                  if tuple(r.get(k) if i != pcol else r.policy for i, k in enumerate(by)) == rkey}
+        seeds = sorted(set(mine) & set(theirs))
+        if not seeds:
+            cells.append("–")
+            continue
+        ci = mean_ci([mine[s] / theirs[s] for s in seeds])
+        cells.append(_fmt(ci.mean, ci.half_width))
+    return cells
+
+
+def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = ("policy",),
+                           where: Mapping[str, Any] | None = None,
+                           references: Sequence[str] = ("random", "greedy")) -> str:
     """Markdown table: per group of ``by``, seeds, AoI at UAVs and BS (mean ± 95 % CI),
-    the lower bound and BS AoI / bound."""
+    the lower bound, BS AoI / bound, and BS AoI / each reference policy's on the same
+    seeds (mean ± CI of the per-seed ratios)."""
     recs = _select(records, where)
-    header = [*by, "seeds", "AoI UAV (slots)", "AoI BS (slots)", "BS bound", "BS / bound"]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(by) + "---:|" * 5]
+    header = [*by, "seeds", "AoI UAV (slots)", "AoI BS (slots)", "BS bound", "BS / bound",
+              *(f"BS / {r}" for r in references)]
+    lines = ["| " + " | ".join(header) + " |",
+             "|" + "---|" * len(by) + "---:|" * (5 + len(references))]
     uav = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_uav")}
     bs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_bs")}
     lbs = {g.key: g.ci for g in group_by(recs, by=by, value="lower_bound_bs")}
-    order = {a: i for i, a in enumerate(ALGO_STYLE)}
+    order = {a: i for i, a in enumerate(POLICIES)}
 
     def row_order(key: tuple) -> tuple:
         return tuple((order.get(v, 99), sort_key(v)) for v in key)
@@ -395,6 +500,7 @@ def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = 
         cells = [str(v) for v in key] + [str(bs[key].n), _fmt(uav[key].mean, uav[key].half_width),
                                          _fmt(bs[key].mean, bs[key].half_width)]
         cells += [f"{lb.mean:.2f}", f"{bs[key].mean / lb.mean:.2f}"] if lb else ["–", "–"]
+        cells += _ratio_cells(recs, by, key, references)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -403,7 +509,7 @@ def reference_setting(records: Sequence[RunRecord]) -> tuple[list[RunRecord], di
     """The records of one setting for the results table, and its non-default env keys.
 
     The default configuration if any record has it; otherwise the setting with the
-    most algorithms (then the most records, then the first in sort order).
+    most policies (then the most records, then the first in sort order).
     """
     sig: dict[str, list[RunRecord]] = {}
     for r in records:
@@ -414,7 +520,7 @@ def reference_setting(records: Sequence[RunRecord]) -> tuple[list[RunRecord], di
         chosen = sig["{}"]
     else:
         chosen = max((sig[k] for k in sorted(sig)),
-                     key=lambda rs: (len({r.algo for r in rs}), len(rs)))
+                     key=lambda rs: (len({r.policy for r in rs}), len(rs)))
     return chosen, env_diff(chosen[0].config)
 
 
@@ -429,7 +535,9 @@ def fig7_tables(records: Sequence[RunRecord], *,
     parts = [
         f"### Results ({setting})",
         "",
-        "Mean over seeds ± 95 % Student-t half-width; AoI in slots (1 ms).",
+        "Every policy side by side: mean over seeds ± 95 % Student-t half-width; AoI in "
+        "slots (1 ms); the ratios to `random` and `greedy` are per seed (same evaluation "
+        "episodes), then averaged.",
         "",
         results_table_markdown(recs) if recs else "_no records_",
         "",
@@ -445,21 +553,28 @@ def results_markdown(records: Sequence[RunRecord], *, title: str = "Results",
                      actor_presets: Mapping[str, Sequence[int]] | None = None,
                      algos: Sequence[str] = ("frl", "maddpg"),
                      figures: Mapping[str, str] | None = None) -> str:
-    """A ``docs/results.md``-style page: the paper's claims next to the measured ratios,
-    the results and overhead tables, and links to figures (caption → relative path)."""
-    claims = headline_claims(records, algos=algos)
+    """A ``docs/results.md``-style page: the paper's claims with measured effects, CIs
+    and verdicts (:mod:`uavmec.analysis.claims`), the results and overhead tables, and
+    links to figures (caption → relative path). ``algos`` is kept for callers of the
+    earlier signature; the claims cover every policy that has records."""
+    from uavmec.analysis.claims import all_claims, claims_markdown
+
+    del algos
     lines = [f"# {title}", "",
              f"Measured on {len(records)} run records "
-             f"({', '.join(f'{a}: {n}' for a, n in _count_algos(records))}). "
-             "Ratios are 1 − AoI_a / AoI_b of the mean AoI over matched settings (same "
-             "environment configuration apart from the compared key); a positive "
-             "percentage means the first named is better (lower AoI). What is measured is "
-             "reported, whether or not it agrees with the paper.", "",
-             "## Headline claims", "",
-             "| claim | paper (SPEC §13) | measured |", "|---|---|---|"]
-    for c in claims:
-        lines.append(f"| {c.name} | {c.paper} | {c.measured} |")
-    lines += ["", fig7_tables(records, overhead_cfg=overhead_cfg, actor_presets=actor_presets)]
+             f"({', '.join(f'{a}: {n}' for a, n in _count_policies(records))}). "
+             "Every claim row compares a side a against a side b on BS AoI: the effect is "
+             "1 − AoI_a / AoI_b (+10 % = a is 10 % lower), with its 95 % confidence interval "
+             "over seeds — paired by seed where both sides ran on the same episodes (the "
+             "mean of the per-seed ratios and a paired t-test), unpaired (Welch) where they "
+             "did not (different numbers of devices). The verdict reads the interval: "
+             "**agrees** or **disagrees** with the paper when it excludes 0, "
+             "**inconclusive** when it straddles 0; one seed gives no verdict. What is "
+             "measured is reported, whether or not it agrees with the paper.", "",
+             "## Claims", "",
+             claims_markdown(all_claims(records)).rstrip(), "",
+             "## Tables", "",
+             fig7_tables(records, overhead_cfg=overhead_cfg, actor_presets=actor_presets)]
     if figures:
         lines += ["", "## Figures", ""]
         for caption, path in figures.items():
@@ -468,11 +583,11 @@ def results_markdown(records: Sequence[RunRecord], *, title: str = "Results",
     return "\n".join(lines).rstrip() + "\n"
 
 
-def _count_algos(records: Sequence[RunRecord]) -> list[tuple[str, int]]:
+def _count_policies(records: Sequence[RunRecord]) -> list[tuple[str, int]]:
     counts: dict[str, int] = {}
     for r in records:
-        counts[r.algo] = counts.get(r.algo, 0) + 1
-    order = list(ALGO_STYLE)
+        counts[r.policy] = counts.get(r.policy, 0) + 1
+    order = list(POLICIES)
     return sorted(counts.items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else 99)
 
 
@@ -482,4 +597,3 @@ def write_results_markdown(records: Sequence[RunRecord], path: str | Path, **kwa
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(results_markdown(records, **kwargs))
     return path
-

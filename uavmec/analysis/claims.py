@@ -1,0 +1,415 @@
+"""The paper's claims (SPEC §13) as rows with a measured effect, a 95 % CI and a verdict.
+
+Two kinds of claim:
+
+* **model claims** — what the *system model* says, measured with each policy on the
+  same seeds and episodes: first the fixed policies ``greedy`` and ``static`` (no
+  learning noise), then the learned ones where their records exist. PD-NOMA vs
+  OFDMA per L; UAV compute vs relay-only per K and where the two cross; AoI vs F,
+  L and K (the largest against the smallest value of the axis);
+* **learner claims** — FRL vs MADDPG, from scratch and both as residuals on the
+  greedy prior (``frl+prior`` vs ``maddpg+prior``), with the same options.
+
+Every row compares a side ``a`` against a side ``b`` on BS AoI: the effect is the
+relative improvement 1 − AoI_a/AoI_b (+10 % = a is 10 % lower), from
+:func:`uavmec.analysis.stats.compare` — paired by seed (mean of the per-seed
+ratios, Student-t interval, ``ttest_rel``) where both sides ran on the same
+episodes (same seed, and the compared key does not change the drawn scenario:
+not the number of devices), unpaired (Welch) otherwise. A *pooled* row averages
+each seed's values over the matched settings first (paired only). The verdict
+(:func:`uavmec.analysis.stats.verdict`) is ``agrees`` / ``disagrees`` when the
+interval excludes 0, ``inconclusive`` when it straddles 0, and ``needs ≥ 2
+seeds`` with one seed.
+
+The crossing row of UAV compute vs relay-only reads the per-K effects as a curve:
+the crossing K* is where the mean effect changes sign (linear interpolation), its
+interval the K where the pointwise 95 % band contains 0; it agrees when relay-only
+is significantly better at the smallest K and UAV compute at the largest, in
+line with the paper (relay-only better below ≈ 16 devices).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping, Sequence
+
+from uavmec.analysis.results import POLICIES, RunRecord
+from uavmec.analysis.stats import VERDICTS, Effect, compare, sort_key, verdict
+
+__all__ = ["ClaimRow", "model_claims", "learner_claims", "all_claims", "claims_markdown",
+           "EPISODE_KEYS", "setting_label", "MODEL_POLICIES"]
+
+EPISODE_KEYS = frozenset({"num_devices", "num_uavs", "area_m", "layout", "episode_slots",
+                          "task_data_kb", "task_cycles", "fading"})
+"""Env keys whose change changes the episodes drawn for a seed (device and UAV
+positions, task sizes, fading): a comparison along one of them is unpaired."""
+MODEL_POLICIES = ("greedy", "static", "frl", "frl+prior", "maddpg", "maddpg+prior")
+"""Policies over which the model claims are measured, fixed policies first."""
+SYMBOL = {"num_devices": "K", "hop1_subcarriers": "F", "hop2_subcarriers": "L",
+          "num_uavs": "M"}
+METRIC = "aoi_bs"
+CLAIM_TEXT = {
+    "UAV compute vs relay-only": "UAV compute ≈ 28 % better at high load, relay-only better "
+                                 "below ≈ 16 devices (a verdict at K < 16 is on \"relay-only "
+                                 "better\", at K > 16 on \"UAV compute better\")",
+}
+"""A claim's full statement where its rows carry parts of it."""
+
+
+@dataclass(frozen=True)
+class ClaimRow:
+    """One row: ``a`` against ``b`` for ``policy`` at ``setting`` (see the module docstring)."""
+
+    kind: str                 # "model" | "learner"
+    claim: str                # e.g. "PD-NOMA vs OFDMA"
+    paper: str                # the paper's statement
+    policy: str               # the measured policy, or "a vs b" for learner claims
+    setting: str              # e.g. "L = 3", "pooled over L ∈ {1, 2, 3}"
+    a: str
+    b: str
+    expected_sign: int        # +1: the paper says a is better (lower AoI)
+    effect: Effect | None
+    verdict: str
+    effect_text: str = ""     # the crossing row's K*, else empty (the effect is the number)
+    ci_text: str = ""         # the crossing row's interval of K*
+
+    @property
+    def has_verdict(self) -> bool:
+        return self.verdict in VERDICTS
+
+
+# ----------------------------------------------------------------------------- labels
+def _value_label(key: str, value: Any) -> str:
+    if key == "noma_users":
+        return "OFDMA" if value == 1 else "PD-NOMA" if value == 2 else f"NOMA ({value} users)"
+    if key == "uav_compute":
+        return "UAV compute" if value else "relay-only"
+    if key in SYMBOL:
+        return f"{SYMBOL[key]} = {value}"
+    return f"{key} = {json.dumps(value)}"
+
+
+def setting_label(env: Mapping[str, Any], *, skip: Iterable[str] = (),
+                  always: Iterable[str] = ()) -> str:
+    """The non-default env keys of a setting (and those of ``always``), e.g. ``K = 9, OFDMA``;
+    ``default scenario`` when there are none."""
+    from uavmec.env.config import EnvConfig
+
+    default = EnvConfig().to_dict()
+    skip, always = set(skip), set(always)
+    order = ["num_devices", "hop1_subcarriers", "hop2_subcarriers", "noma_users", "uav_compute"]
+    keys = sorted((k for k in env if k not in skip and (k in always or default.get(k) != env[k])),
+                  key=lambda k: (order.index(k) if k in order else 99, k))
+    return ", ".join(_value_label(k, env[k]) for k in keys) or "default scenario"
+
+
+# ----------------------------------------------------------------------------- matching
+def _env_of(rec: RunRecord) -> dict[str, Any]:
+    return rec.config.to_dict()
+
+
+def _sig(env: Mapping[str, Any], drop: str | None) -> str:
+    return json.dumps({k: v for k, v in env.items() if k != drop}, sort_keys=True)
+
+
+@dataclass
+class _Side:
+    values: dict[int, list[float]]
+    eval_seeds: dict[int, Any]
+
+    def by_seed(self) -> dict[int, float]:
+        return {s: math.fsum(v) / len(v) for s, v in self.values.items()}
+
+
+def _side() -> _Side:
+    return _Side({}, {})
+
+
+def _add(side: _Side, rec: RunRecord) -> None:
+    side.values.setdefault(rec.seed, []).append(float(rec.get(METRIC)))
+    side.eval_seeds[rec.seed] = rec.extra.get("eval_seed")
+
+
+def _effect(sa: _Side, sb: _Side, *, pairable: bool) -> Effect:
+    va, vb = sa.by_seed(), sb.by_seed()
+    common = sorted(s for s in va if s in vb and sa.eval_seeds.get(s) == sb.eval_seeds.get(s))
+    if pairable and common:
+        return compare([va[s] for s in common], [vb[s] for s in common], paired=True)
+    return compare(list(va.values()), list(vb.values()), paired=False)
+
+
+def _pooled(pairs: Sequence[tuple[_Side, _Side]]) -> Effect | None:
+    """Paired effect of the per-seed means over settings (seeds present in every setting)."""
+    seeds = None
+    for sa, sb in pairs:
+        both = set(sa.by_seed()) & set(sb.by_seed())
+        seeds = both if seeds is None else seeds & both
+    if not seeds:
+        return None
+    order = sorted(seeds)
+    a = [math.fsum(sa.by_seed()[s] for sa, _ in pairs) / len(pairs) for s in order]
+    b = [math.fsum(sb.by_seed()[s] for _, sb in pairs) / len(pairs) for s in order]
+    return compare(a, b, paired=True)
+
+
+def _contrast(records: Sequence[RunRecord], *, key: str, a: Any, b: Any,
+              policy: str | None) -> list[tuple[dict[str, Any], _Side, _Side]]:
+    """Matched settings of ``key == a`` against ``key == b`` (env key, or ``policy``),
+    sorted by setting; each with the env of the setting (``key`` removed for env keys)."""
+    name = key.split(".", 1)[1] if key.startswith("env.") else None
+    groups: dict[str, tuple[dict[str, Any], _Side, _Side]] = {}
+    for r in records:
+        if policy is not None and r.policy != policy:
+            continue
+        v = r.get(key)
+        if v != a and v != b:
+            continue
+        env = _env_of(r)
+        sig = _sig(env, name)
+        g = groups.setdefault(sig, ({k: x for k, x in env.items() if k != name}, _side(), _side()))
+        _add(g[1] if v == a else g[2], r)
+    out = [g for g in groups.values() if g[1].values and g[2].values]
+    return sorted(out, key=lambda g: sort_key(tuple(json.dumps(g[0][k], sort_keys=True)
+                                                    for k in sorted(g[0]))))
+
+
+# ----------------------------------------------------------------------------- rows
+def _row(kind: str, claim: str, paper: str, policy: str, setting: str, a: str, b: str,
+         sign: int, eff: Effect | None) -> ClaimRow:
+    return ClaimRow(kind, claim, paper, policy, setting, a, b, sign, eff,
+                    verdict(eff, expected_sign=sign))
+
+
+def _varying(envs: Sequence[Mapping[str, Any]]) -> str:
+    """``pooled over L ∈ {1, 3}; OFDMA, PD-NOMA`` for the keys that differ among ``envs``."""
+    keys = sorted({k for e in envs for k in e if any(e[k] != o.get(k) for o in envs)})
+    parts = []
+    for k in keys:
+        vals = sorted({json.dumps(e[k]) for e in envs}, key=lambda s: sort_key(json.loads(s)))
+        if k in SYMBOL:
+            parts.append(f"{SYMBOL[k]} ∈ {{{', '.join(vals)}}}")
+        else:
+            parts.append(", ".join(_value_label(k, json.loads(v)) for v in vals))
+    return f"pooled over {len(envs)} settings" + (f" ({'; '.join(parts)})" if parts else "")
+
+
+def _contrast_rows(records: Sequence[RunRecord], *, kind: str, claim: str, paper: str,
+                   key: str, a: Any, b: Any, a_label: str, b_label: str, sign: int,
+                   policies: Sequence[str], pooled: bool = True,
+                   only_default: bool = False) -> list[ClaimRow]:
+    rows: list[ClaimRow] = []
+    name = key.split(".", 1)[1] if key.startswith("env.") else None
+    pairable = name not in EPISODE_KEYS
+    for pol in policies:
+        matched = _contrast(records, key=key, a=a, b=b, policy=None if key == "policy" else pol)
+        if not matched:
+            continue
+        shown = matched
+        if only_default:
+            shown = [m for m in matched if setting_label(m[0]) == "default scenario"]
+        label = pol if key != "policy" else "learned"
+        for env, sa, sb in shown:
+            rows.append(_row(kind, claim, paper, label, setting_label(env), a_label, b_label,
+                             sign, _effect(sa, sb, pairable=pairable)))
+        if pooled and pairable and len(matched) > 1:
+            rows.append(_row(kind, claim, paper, label, _varying([m[0] for m in matched]),
+                             a_label, b_label, sign, _pooled([(m[1], m[2]) for m in matched])))
+    return rows
+
+
+def _axis_rows(records: Sequence[RunRecord], *, claim: str, paper: str, x: str, low_first: bool,
+               policies: Sequence[str]) -> list[ClaimRow]:
+    """The extreme values of the env axis ``x`` against each other in every matched series:
+    the side the paper says is better first (the smallest value if ``low_first``)."""
+    name = x.split(".", 1)[1]
+    sym = SYMBOL.get(name, name)
+    rows: list[ClaimRow] = []
+    for pol in policies:
+        series: dict[str, tuple[dict[str, Any], dict[Any, list[RunRecord]]]] = {}
+        for r in records:
+            if r.policy != pol:
+                continue
+            env = _env_of(r)
+            g = series.setdefault(_sig(env, name), ({k: v for k, v in env.items() if k != name}, {}))
+            g[1].setdefault(env[name], []).append(r)
+        for env, pts in sorted(series.values(), key=lambda g: setting_label(g[0])):
+            if len(pts) < 2:
+                continue
+            lo, hi = min(pts, key=sort_key), max(pts, key=sort_key)
+            if not low_first:
+                lo, hi = hi, lo
+            sa, sb = _side(), _side()
+            for r in pts[lo]:
+                _add(sa, r)
+            for r in pts[hi]:
+                _add(sb, r)
+            rows.append(_row("model", claim, paper, pol, setting_label(env), f"{sym} = {lo}",
+                             f"{sym} = {hi}", 1,
+                             _effect(sa, sb, pairable=name not in EPISODE_KEYS)))
+    return rows
+
+
+def _crossing(rows: Sequence[ClaimRow], ks: Sequence[int], policy: str, setting: str,
+              paper: str) -> ClaimRow:
+    """UAV compute vs relay-only along K: where the effect changes sign (module docstring)."""
+    m = [r.effect.effect for r in rows]
+    lo = [r.effect.low for r in rows]
+    hi = [r.effect.high for r in rows]
+    span = f"K ∈ [{ks[0]}, {ks[-1]}]"
+
+    def zero(x0, x1, y0, y1):
+        return x0 + (x1 - x0) * (0 - y0) / (y1 - y0)
+
+    cross = [zero(ks[i], ks[i + 1], m[i], m[i + 1]) for i in range(len(ks) - 1)
+             if (m[i] < 0) != (m[i + 1] < 0) and m[i] != m[i + 1]]
+    if cross:
+        effect_text = "K* ≈ " + ", ".join(f"{c:.1f}" for c in cross)
+    else:
+        better = "UAV compute" if m[0] > 0 else "relay-only"
+        effect_text = f"no crossing in {span} ({better} lower throughout)"
+    finite = all(math.isfinite(v) for v in (*lo, *hi))
+    if not finite:
+        return ClaimRow("model", "UAV compute vs relay-only: crossing", paper, policy, setting,
+                        "UAV compute", "relay-only", 1, None, VERDICTS[3], effect_text, "n/a")
+    # the K where the band contains 0, by linear interpolation between the measured K
+    inside = []
+    grid = [ks[0] + (ks[-1] - ks[0]) * i / 400 for i in range(401)]
+    for k in grid:
+        j = max(i for i in range(len(ks)) if ks[i] <= k) if k < ks[-1] else len(ks) - 2
+        j = min(j, len(ks) - 2)
+        t = (k - ks[j]) / (ks[j + 1] - ks[j])
+        low = lo[j] + t * (lo[j + 1] - lo[j])
+        high = hi[j] + t * (hi[j + 1] - hi[j])
+        if low <= 0 <= high:
+            inside.append(k)
+    if inside:
+        left = f"≤ {ks[0]}" if inside[0] == ks[0] else f"{inside[0]:.1f}"
+        right = f"≥ {ks[-1]}" if inside[-1] == ks[-1] else f"{inside[-1]:.1f}"
+        ci_text = f"[{left}, {right}]"
+    else:
+        ci_text = f"none in {span}"
+    relay_low = hi[0] < 0        # relay-only significantly better at the smallest K
+    compute_high = lo[-1] > 0    # UAV compute significantly better at the largest K
+    if relay_low and compute_high:
+        word = VERDICTS[0]
+    elif (lo[0] > 0 and lo[-1] > 0) or (hi[0] < 0 and hi[-1] < 0) or (lo[0] > 0 and hi[-1] < 0):
+        word = VERDICTS[1]       # one mode better throughout, or the crossing the other way
+    else:
+        word = VERDICTS[2]
+    return ClaimRow("model", "UAV compute vs relay-only: crossing", paper, policy, setting,
+                    "UAV compute", "relay-only", 1, None, word, effect_text, ci_text)
+
+
+def _present(records: Sequence[RunRecord], candidates: Sequence[str]) -> list[str]:
+    have = {r.policy for r in records}
+    return [p for p in candidates if p in have]
+
+
+def model_claims(records: Sequence[RunRecord], *,
+                 policies: Sequence[str] = MODEL_POLICIES) -> list[ClaimRow]:
+    """The model claims (module docstring) over the policies that have records."""
+    pols = _present(records, policies)
+    rows = _contrast_rows(records, kind="model", claim="PD-NOMA vs OFDMA",
+                          paper="NOMA better than OFDMA", key="env.noma_users", a=2, b=1,
+                          a_label="PD-NOMA", b_label="OFDMA", sign=1, policies=pols)
+    paper_lo = "relay-only better below ≈ 16 devices"
+    paper_hi = "UAV compute ≈ 28 % better at high load"
+    for pol in pols:
+        matched = _contrast(records, key="env.uav_compute", a=True, b=False, policy=pol)
+        per_series: dict[str, list[tuple[int, ClaimRow]]] = {}
+        for env, sa, sb in matched:
+            k = int(env["num_devices"])
+            sign = -1 if k < 16 else 1
+            row = _row("model", "UAV compute vs relay-only", paper_lo if k < 16 else paper_hi,
+                       pol, setting_label(env, always=("num_devices",)), "UAV compute",
+                       "relay-only", sign,
+                       _effect(sa, sb, pairable=True))
+            rows.append(row)
+            rest = setting_label(env, skip=("num_devices",))
+            per_series.setdefault(rest, []).append((k, row))
+        for rest, pts in per_series.items():
+            pts.sort(key=lambda p: p[0])
+            if len(pts) >= 2:
+                rows.append(_crossing([p[1] for p in pts], [p[0] for p in pts], pol,
+                                      f"{rest}, K ∈ {{{', '.join(str(p[0]) for p in pts)}}}"
+                                      if rest != "default scenario" else
+                                      f"K ∈ {{{', '.join(str(p[0]) for p in pts)}}}",
+                                      "relay-only better at low K, UAV compute at high K; "
+                                      "crossing ≈ 16 devices"))
+    rows += _axis_rows(records, claim="AoI vs hop-1 subcarriers F", paper="AoI falls with F",
+                       x="env.hop1_subcarriers", low_first=False, policies=pols)
+    rows += _axis_rows(records, claim="AoI vs hop-2 subcarriers L", paper="AoI falls with L",
+                       x="env.hop2_subcarriers", low_first=False, policies=pols)
+    rows += _axis_rows(records, claim="AoI vs number of devices K", paper="AoI rises with K",
+                       x="env.num_devices", low_first=True, policies=pols)
+    return rows
+
+
+def learner_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
+    """FRL vs MADDPG from scratch and on the greedy prior: the default scenario and the
+    pool of every matched setting."""
+    rows = []
+    for a, b, paper in (("frl", "maddpg", "FRL ≈ 38 % better than MADDPG"),
+                        ("frl+prior", "maddpg+prior",
+                         "FRL ≈ 38 % better than MADDPG (both on the greedy prior)")):
+        label = {"frl": "FRL", "maddpg": "MADDPG", "frl+prior": "FRL+prior",
+                 "maddpg+prior": "MADDPG+prior"}
+        rows += _contrast_rows(records, kind="learner", claim=f"{label[a]} vs {label[b]}",
+                               paper=paper, key="policy", a=a, b=b, a_label=label[a],
+                               b_label=label[b], sign=1, policies=[a], only_default=True)
+    return rows
+
+
+def all_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
+    return model_claims(records) + learner_claims(records)
+
+
+# ----------------------------------------------------------------------------- markdown
+def _pct(v: float) -> str:
+    return f"{100.0 * v:+.1f} %"
+
+
+def _cells(row: ClaimRow) -> list[str]:
+    e = row.effect
+    if row.effect_text:  # the crossing row
+        return [row.policy, row.setting, f"{row.a} vs {row.b}", "–", "–", "–", row.effect_text,
+                row.ci_text, "–", f"**{row.verdict}**"]
+    seeds = (f"{e.n} paired" if e.paired else f"{e.n}+ unpaired") if e else "0"
+    ci = f"[{100 * e.low:+.1f}, {100 * e.high:+.1f}] %" if e and e.has_ci else "n/a"
+    p = (f"{e.p:.3f}" if e.p >= 0.001 else f"{e.p:.1e}") if e and math.isfinite(e.p) else "n/a"
+    return [row.policy, row.setting, f"{row.a} vs {row.b}", seeds,
+            f"{e.mean_a:.2f}" if e else "–", f"{e.mean_b:.2f}" if e else "–",
+            _pct(e.effect) if e else "–", ci, p, f"**{row.verdict}**"]
+
+
+HEADER = ["policy", "setting", "a vs b", "seeds", "BS AoI a", "BS AoI b", "effect 1 − a/b",
+          "95 % CI", "p", "verdict"]
+
+
+def claims_markdown(rows: Sequence[ClaimRow]) -> str:
+    """One table per claim, under "Model claims" and "Learner claims" headings."""
+    lines: list[str] = []
+    for kind, title, intro in (
+            ("model", "### Model claims",
+             "Each policy on the same seeds and episodes; `greedy` and `static` are fixed "
+             "policies (the effect of the model without learning noise), then the learned ones."),
+            ("learner", "### Learner claims",
+             "Same options for both learners; the residual variants learn on the greedy "
+             "prior (`algo.prior=greedy`).")):
+        mine = [r for r in rows if r.kind == kind]
+        lines += [title, "", intro, ""]
+        if not mine:
+            lines += ["_no matched records_", ""]
+            continue
+        claims = list(dict.fromkeys(r.claim for r in mine))
+        for c in claims:
+            sub = [r for r in mine if r.claim == c]
+            paper = CLAIM_TEXT.get(c) or "; ".join(dict.fromkeys(r.paper for r in sub))
+            lines += [f"**{c}** — paper: {paper}.", ""]
+            lines += ["| " + " | ".join(HEADER) + " |",
+                      "|---|---|---|---:|---:|---:|---:|---|---:|---|"]
+            lines += ["| " + " | ".join(_cells(r)) + " |" for r in sub]
+            lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
