@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 PROFILE ?= quick
 TORCH_VERSION := 2.13.0
 
-.PHONY: setup test test-slow test-cluster train evaluate bench reproduce-figures clean
+.PHONY: setup test test-slow test-cluster train evaluate bench reproduce-figures figures clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PY_BOOT) -m venv $(VENV)
@@ -38,8 +38,14 @@ bench: $(STAMP)
 	$(PY) experiments/bench_env.py --out results/bench_env.json
 	$(PY) experiments/bench_env.py --compile --out results/bench_env_compiled.json
 
+# PROFILE=quick (default): figures/ and docs/results.md from results/records/ (committed);
+# PROFILE=smoke: a few-minute end-to-end check into outputs/reproduce-smoke/ (conf/reproduce/smoke.yaml)
 reproduce-figures: $(STAMP)
 	WANDB_MODE=disabled $(PY) experiments/reproduce_figures.py profile=$(PROFILE)
+
+# every figure and table again from the records found, without training
+figures: $(STAMP)
+	WANDB_MODE=disabled $(PY) experiments/reproduce_figures.py profile=$(PROFILE) aggregate_only=true
 
 clean:
 	rm -rf outputs multirun figures/.cache

@@ -76,8 +76,16 @@ def reproduce_settings(profile: str) -> dict[str, Any]:
     if bad:
         raise SystemExit(f"error: {path.name}: unknown output `{sorted(bad)[0]}` "
                          f"(valid: {', '.join(OUTPUTS)})")
-    return {"outputs": outputs, "overrides": [str(o) for o in node.get("overrides") or ()],
-            "experiments": {str(k): [str(o) for o in v or ()]
+    def lines(items: Any, where: str) -> list[str]:
+        out = list(items or ())
+        bad = [o for o in out if not isinstance(o, str) or "=" not in o]
+        if bad:  # e.g. [env.num_devices=9,18] unquoted: YAML reads two items
+            raise SystemExit(f"error: {path.name}: {where}: `{bad[0]}` is not a key=value "
+                             "override (quote overrides that contain commas)")
+        return out
+
+    return {"outputs": outputs, "overrides": lines(node.get("overrides"), "overrides"),
+            "experiments": {str(k): lines(v, f"experiments.{k}")
                             for k, v in (node.get("experiments") or {}).items()}}
 
 

@@ -21,29 +21,34 @@ from uavmec.experiments import runs as R
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
 ALL4 = ("frl", "maddpg", "random", "greedy")
+ALL5 = (*ALL4, "static")
 SEEDS = (0, 1, 2)
 
-# experiment → (keys of the tuple, the intended set of (algo, *axes, seed))
+# experiment → (keys of the tuple, the intended set of (policy, *axes, seed))
 EXPECTED = {
     "fig1_rewards": ((), set(itertools.product(ALL4, SEEDS))),
     "fig2_trajectories": (("num_devices",), set(itertools.product(("frl",), (9, 18), SEEDS))),
     "fig3_aoi_vs_k": (("num_devices", "hop1_subcarriers"),
-                      set(itertools.product(("frl", "random", "greedy"), (9, 15, 18), (2, 4),
-                                            SEEDS))),
+                      set(itertools.product(("frl", "random", "greedy", "static"), (9, 15, 18),
+                                            (2, 4), SEEDS))),
     "fig4_uav_compute": (("num_devices", "uav_compute"),
-                         set(itertools.product(ALL4, (9, 15, 18), (True, False), SEEDS))),
+                         set(itertools.product(ALL5, (9, 15, 18), (True, False), SEEDS))),
     "fig5_noma_vs_ofdma": (("hop2_subcarriers", "noma_users"),
-                           set(itertools.product(("frl", "random", "greedy"), (1, 2, 3), (2, 1),
-                                                 SEEDS))),
+                           set(itertools.product(("frl", "random", "greedy", "static"), (1, 2, 3),
+                                                 (2, 1), SEEDS))),
     "fig6_frl_vs_maddpg_l": (("hop2_subcarriers", "noma_users"),
-                             set(itertools.product(ALL4, (1, 2, 3), (2, 1), SEEDS))),
+                             set(itertools.product(ALL5, (1, 2, 3), (2, 1), SEEDS))),
+    "fig8_policies_vs_k": (("num_devices",),
+                           set(itertools.product(("frl", "frl+prior", "maddpg", "maddpg+prior",
+                                                  "greedy", "static", "random"), (9, 15, 18),
+                                                 SEEDS))),
 }
 TINY = ["env.num_devices=4", "env.num_uavs=2", "env.episode_slots=12", "profile=smoke",
         "profile.eval_episodes=2"]
 
 
 def tup(job: R.Job, axes: tuple[str, ...]) -> tuple:
-    return (job.spec.algo, *(getattr(job.spec.env, a) for a in axes), job.spec.seed)
+    return (job.spec.policy, *(getattr(job.spec.env, a) for a in axes), job.spec.seed)
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +99,7 @@ def test_fast_expansion_equals_hydra_compose():
 
 def test_identical_runs_share_a_key(plan):
     def key(name, algo, seed, **env):
-        hits = [j for j in plan[name] if j.spec.algo == algo and j.spec.seed == seed
+        hits = [j for j in plan[name] if j.spec.policy == algo and j.spec.seed == seed
                 and all(getattr(j.spec.env, k) == v for k, v in env.items())]
         assert len(hits) == 1, (name, algo, env)
         return hits[0].key
@@ -107,9 +112,25 @@ def test_identical_runs_share_a_key(plan):
         "fig3_aoi_vs_k", "frl", 1, num_devices=18, hop1_subcarriers=4)
     assert key("fig5_noma_vs_ofdma", "frl", 2, hop2_subcarriers=1, noma_users=1) == key(
         "fig6_frl_vs_maddpg_l", "frl", 2, hop2_subcarriers=1, noma_users=1)
+    assert key("fig8_policies_vs_k", "frl", 0, num_devices=9) == key(
+        "fig3_aoi_vs_k", "frl", 0, num_devices=9, hop1_subcarriers=4)
+    assert key("fig8_policies_vs_k", "static", 1, num_devices=18) == key(
+        "fig4_uav_compute", "static", 1, num_devices=18, uav_compute=True)
     # the union is what reproduce_figures runs
     unique = {j.key: j for js in plan.values() for j in js}
-    assert len(unique) == 159 and sum(j.spec.learned for j in unique.values()) == 75
+    policies = [j.spec.policy for j in unique.values() if j.spec.learned]
+    assert len(unique) == 219 and len(policies) == 93
+    assert {p: policies.count(p) for p in set(policies)} == {
+        "frl": 42, "maddpg": 33, "frl+prior": 9, "maddpg+prior": 9}
+
+
+def test_prior_options_are_the_learner_with_the_greedy_prior():
+    over = ["profile=smoke", "seed=2"]
+    for name, base in R.PRIOR_ALGOS.items():
+        job = R.expand([f"algo={name}", *over])[0]
+        assert job.spec.algo == base and job.spec.policy == f"{base}+prior"
+        assert job.key == R.expand([f"algo={base}", "algo.prior=greedy", *over])[0].key
+        assert job.key != R.expand([f"algo={base}", *over])[0].key
 
 
 def test_key_ignores_names_and_dirs_but_not_settings():
@@ -277,7 +298,8 @@ def test_tiny_joblib_multirun_is_aggregated(tmp_path):
 # ----------------------------------------------------------------------------- figures
 def synthetic(job: R.Job) -> RunRecord:
     s, e = job.spec, job.spec.env
-    base = {"frl": 6.0, "maddpg": 8.0, "greedy": 10.0, "random": 25.0}[s.algo]
+    base = {"frl": 6.0, "maddpg": 8.0, "frl+prior": 5.5, "maddpg+prior": 7.5, "greedy": 10.0,
+            "static": 11.0, "random": 25.0}[s.policy]
     aoi = base + 0.3 * e.num_devices - 0.5 * e.hop1_subcarriers - 0.4 * e.hop2_subcarriers \
         + (1.0 if e.noma_users == 1 else 0.0) + (0.5 if not e.uav_compute else 0.0) + 0.2 * s.seed
     kw = {}
@@ -291,7 +313,8 @@ def synthetic(job: R.Job) -> RunRecord:
                         "devices": [[10.0 + 10 * i, 50.0 + 5 * (i % 3)] for i in range(k)],
                         "bs": [100.0, 100.0], "coverage_radius_m": 60.0}
     return make_record(algo=s.algo, seed=s.seed, cfg=e, aoi_uav=aoi / 2, aoi_bs=aoi,
-                       wall_s=1.0, extra={"key": job.key}, **kw)
+                       wall_s=1.0, extra={"key": job.key, "algo_config": s.algo_config,
+                                          "eval_seed": s.seed + s.eval_seed_offset}, **kw)
 
 
 def load_reproduce():
@@ -319,11 +342,23 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
         png, pdf = figs / f"{name}.png", figs / f"{name}.pdf"
         assert png.read_bytes()[:4] == b"\x89PNG" and pdf.read_bytes()[:4] == b"%PDF"
     text = docs.read_text()
-    for part in ("Headline claims", "FRL vs MADDPG", "UAV compute vs relay-only",
-                 "PD-NOMA", "Communication overhead", "How this was produced",
-                 "total wall time", "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)"):
+    for part in ("## Claims", "FRL vs MADDPG", "FRL+prior vs MADDPG+prior",
+                 "UAV compute vs relay-only: crossing", "PD-NOMA vs OFDMA",
+                 "Communication overhead", "How this was produced", "total wall time",
+                 "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
+                 "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "159 unique runs (75 trained" in text
+    assert "219 unique runs (93 trained" in text
+    # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
+    # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
+    # subcarriers lower, more devices higher) except "relay-only better below 16"
+    from test_claims import check_claim_rows
+    rows = check_claim_rows(text)
+    by = {}
+    for r in rows:
+        by.setdefault(r[2], set()).add(r[9].strip("*"))
+    assert by["PD-NOMA vs OFDMA"] == {"agrees"}
+    assert by["FRL vs MADDPG"] == {"agrees"} and by["FRL+prior vs MADDPG+prior"] == {"agrees"}
 
 
 def test_aggregate_reports_missing_and_refuses_empty(tmp_path):

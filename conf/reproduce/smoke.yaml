@@ -8,7 +8,7 @@ outputs:                     # never the committed figures/ and docs/results.md
   figures_dir: outputs/reproduce-smoke/figures
   docs: outputs/reproduce-smoke/results.md
 overrides:                   # passed to every sweep
-  - seed=0,1
+  - "seed=0,1"
   - profile.iterations=8     # 8 × 8 envs × 25 slots: two training episodes per env
   - profile.warmup_iters=2
   - profile.updates_per_iter=4
@@ -16,8 +16,8 @@ overrides:                   # passed to every sweep
   - profile.checkpoint_every=4
   - profile.eval_episodes=4
 experiments:                 # per experiment, replacing its axes
-  fig3_aoi_vs_k: [env.num_devices=9,18]
-  fig4_uav_compute: [env.num_devices=9,18]
-  fig5_noma_vs_ofdma: [env.hop2_subcarriers=1,3]
-  fig6_frl_vs_maddpg_l: [env.hop2_subcarriers=1,3]
-  fig8_policies_vs_k: [env.num_devices=9,18]
+  fig3_aoi_vs_k: ["env.num_devices=9,18"]
+  fig4_uav_compute: ["env.num_devices=9,18"]
+  fig5_noma_vs_ofdma: ["env.hop2_subcarriers=1,3"]
+  fig6_frl_vs_maddpg_l: ["env.hop2_subcarriers=1,3"]
+  fig8_policies_vs_k: ["env.num_devices=9,18"]

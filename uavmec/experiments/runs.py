@@ -49,7 +49,7 @@ from omegaconf import DictConfig, OmegaConf
 from uavmec.analysis.results import RunRecord, make_record
 from uavmec.cli import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
-from uavmec.io import atomic_write_json, canonical
+from uavmec.io import atomic_write_json, atomic_write_text, canonical
 
 __all__ = [
     "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "PRIOR_ALGOS", "KEY_VERSION",
@@ -230,7 +230,9 @@ class ResultStore:
         return {p.stem for p in self.records_dir.glob("*.json")}
 
     def save(self, key: str, record: RunRecord) -> Path:
-        return atomic_write_json(self.record_path(key), record.to_dict())
+        """Write the record atomically as one line of JSON (records are committed: small)."""
+        text = json.dumps(record.to_dict(), sort_keys=True, separators=(",", ":")) + "\n"
+        return atomic_write_text(self.record_path(key), text)
 
     def add_to_index(self, profile: str, experiment: str, key: str,
                      info: Mapping[str, Any] | None = None) -> Path:
@@ -349,6 +351,20 @@ def code_version(root: str | os.PathLike = ROOT) -> str:
     return f"{head}+dirty" if dirty else head
 
 
+def _compact_trajectory(tr: Mapping[str, Any] | None, digits: int = 3) -> dict[str, Any] | None:
+    """The trajectory with positions rounded to ``digits`` decimals (mm): committed records
+    stay small, and nothing drawn or computed from them changes."""
+    if tr is None:
+        return None
+
+    def rnd(v: Any) -> Any:
+        if isinstance(v, (list, tuple)):
+            return [rnd(x) for x in v]
+        return round(float(v), digits) if isinstance(v, (int, float)) else v
+
+    return {k: rnd(v) if k in ("uav_xy", "devices", "bs") else v for k, v in tr.items()}
+
+
 def _machine() -> str:
     return f"{platform.machine()} {platform.processor() or platform.system()}, {os.cpu_count()} CPUs"
 
@@ -370,7 +386,7 @@ def _train_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str
         per_device_aoi_uav=final["per_device_aoi_uav"],
         train_rewards={"uav": [r["uav"] for r in rewards], "bs": [r["bs"] for r in rewards]},
         eval_rewards={"uav": final["reward_uav"], "bs": final["reward_bs"]},
-        trajectory=final.get("trajectory"), eval_episodes=profile.eval_episodes,
+        trajectory=_compact_trajectory(final.get("trajectory")), eval_episodes=profile.eval_episodes,
         wall_s=float(out["wall_s"]), tag=experiment,
         extra={"key": spec.key, "profile": profile.name, "profile_config": spec.profile,
                "algo_config": spec.algo_config, "eval_seed": out["eval_seed"],
@@ -397,7 +413,7 @@ def _heuristic_record(spec: RunSpec, cfg: DictConfig, experiment: str) -> RunRec
         aoi_bs=res["aoi_bs"], per_device_aoi_bs=res["per_device_aoi_bs"],
         per_device_aoi_uav=res["per_device_aoi_uav"],
         eval_rewards={"uav": res["reward_uav"], "bs": res["reward_bs"]},
-        trajectory=res.get("trajectory"), eval_episodes=spec.eval_episodes,
+        trajectory=_compact_trajectory(res.get("trajectory")), eval_episodes=spec.eval_episodes,
         wall_s=time.perf_counter() - t0, tag=experiment,
         extra={"key": spec.key, "eval_seed": eval_seed,
                "delivered_per_episode": res["delivered_per_episode"],
