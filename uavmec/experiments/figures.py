@@ -163,7 +163,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
             unique.setdefault(str(r.extra.get("key", id(r))), r)
     records = list(unique.values())
     figs = {FIGURES[e].caption: _rel(figure_paths[e][0], docs_path.parent)
-            for e in by_experiment if e in figure_paths}
+            for e in by_experiment if e in figure_paths and e in FIGURES}
     profile = label.rsplit("-", 1)[0]
     page = results_markdown(records, title=f"Results (profile `{profile}`)",
                             overhead_cfg=EnvConfig(), actor_presets=actor_presets(),
@@ -198,9 +198,10 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
     page = f"{head.rstrip()}\n\n{block}\n## {tail}" if sep else f"{page}\n{block}"
     extra = ["", "## Per-figure tables", ""]
     for e, recs in by_experiment.items():
-        extra += [f"### {FIGURES[e].caption}", ""]
-        extra.append(results_table_markdown(recs, by=FIGURES[e].table_by) if recs
-                     else "_no records_")
+        spec = FIGURES.get(e)  # an ad-hoc experiment (no figure): its name, one row per policy
+        extra += [f"### {spec.caption if spec else e}", ""]
+        extra.append(results_table_markdown(recs, by=spec.table_by if spec else ("policy",))
+                     if recs else "_no records_")
         for n in (notes or {}).get(e, ()):
             extra.append(f"\n> note: {n}")
         extra.append("")
