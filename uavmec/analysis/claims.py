@@ -207,8 +207,8 @@ def _contrast_rows(records: Sequence[RunRecord], *, kind: str, claim: str, paper
         if not matched:
             continue
         shown = matched
-        if only_default:
-            shown = [m for m in matched if setting_label(m[0]) == "default scenario"]
+        if only_default:  # the default scenario where it was run, else every matched setting
+            shown = [m for m in matched if setting_label(m[0]) == "default scenario"] or matched
         label = pol if key != "policy" else "learned"
         for env, sa, sb in shown:
             rows.append(_row(kind, claim, paper, label, setting_label(env), a_label, b_label,
@@ -348,8 +348,8 @@ def model_claims(records: Sequence[RunRecord], *,
 
 
 def learner_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
-    """FRL vs MADDPG from scratch and on the greedy prior: the default scenario and the
-    pool of every matched setting."""
+    """FRL vs MADDPG from scratch and on the greedy prior: the default scenario (every
+    matched setting where the default was not run) and the pool of every matched setting."""
     rows = []
     for a, b, paper in (("frl", "maddpg", "FRL ≈ 38 % better than MADDPG"),
                         ("frl+prior", "maddpg+prior",

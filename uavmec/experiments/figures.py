@@ -7,9 +7,10 @@ records its index lists (``results/index/<profile label>/<name>/``, the label
 sweep of that experiment at that profile asked for, whether it ran then or was
 found in the cache. Curves are means over seeds with 95 % Student-t bands
 (:mod:`uavmec.analysis.stats`); random, greedy and the analytic lower bound are
-reference curves. ``docs/results.md`` gets the headline claims measured next to
-the paper's, the results and overhead tables (SPEC §7, §12), one table per figure
-and how the reproduction was run.
+reference curves. ``docs/results.md`` gets the paper's claims as rows with a measured
+effect, a 95 % CI over seeds and a verdict (:mod:`uavmec.analysis.claims`), the results
+and overhead tables (SPEC §7, §12), one table per figure and how the reproduction was
+run.
 
 ``python -m uavmec.experiments.figures profile=quick`` re-aggregates without running
 anything (same keys as ``experiments/reproduce_figures.py``).
