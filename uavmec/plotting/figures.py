@@ -163,8 +163,25 @@ def _bound_curves(records: Sequence[RunRecord], *, x: str,
     return aggregate_curves(records, x=x, y="lower_bound_bs", curve=curve)
 
 
+def _fit_to_curves(ax, margin: float = 0.15) -> None:
+    """Y limits from the curves (mean lines), not the bands: a wide band (two seeds give
+    t = 12.7) is cut at the axes instead of squeezing every curve into a flat strip;
+    never below 0 when every curve is ≥ 0 (an AoI)."""
+    ys = [float(y) for line in ax.lines for y in line.get_ydata() if math.isfinite(float(y))]
+    if not ys:
+        return
+    lo, hi = min(ys), max(ys)
+    pad = margin * (hi - lo) if hi > lo else max(abs(hi) * 0.1, 1.0)
+    bottom = lo - pad
+    if lo >= 0:
+        bottom = max(bottom, 0.0)
+    ax.set_ylim(bottom, hi + pad)
+
+
 def _finish(ax, *, xlabel: str, ylabel: str, title: str | None = None,
-            integer_x: bool = True) -> None:
+            integer_x: bool = True, fit: bool = True) -> None:
+    if fit:
+        _fit_to_curves(ax)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if integer_x:
@@ -322,7 +339,7 @@ def fig2_trajectories(records: Sequence[RunRecord], out_stem: str | Path, *,
         ax.set_xlim(0, area)
         ax.set_ylim(0, area)
         ax.set_aspect("equal")
-        _finish(ax, xlabel="x (m)", ylabel="y (m)", integer_x=False,
+        _finish(ax, xlabel="x (m)", ylabel="y (m)", integer_x=False, fit=False,
                 title=f"K = {k} ({style_of(r.policy)['label']}, seed {r.seed}, {len(path)} steps)")
     handles = [Line2D([], [], marker="o", color="0.3", linestyle="", label="start"),
                Line2D([], [], marker="s", color="0.3", linestyle="", label="end"),
