@@ -7,9 +7,10 @@ records its index lists (``results/index/<profile label>/<name>/``, the label
 sweep of that experiment at that profile asked for, whether it ran then or was
 found in the cache. Curves are means over seeds with 95 % Student-t bands
 (:mod:`uavmec.analysis.stats`); random, greedy and the analytic lower bound are
-reference curves. ``docs/results.md`` gets the headline claims measured next to
-the paper's, the results and overhead tables (SPEC §7, §12), one table per figure
-and how the reproduction was run.
+reference curves. ``docs/results.md`` gets the paper's claims as rows with a measured
+effect, a 95 % CI over seeds and a verdict (:mod:`uavmec.analysis.claims`), the results
+and overhead tables (SPEC §7, §12), one table per figure and how the reproduction was
+run.
 
 ``python -m uavmec.experiments.figures profile=quick`` re-aggregates without running
 anything (same keys as ``experiments/reproduce_figures.py``).
@@ -63,23 +64,28 @@ class FigureSpec:
 FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
     FigureSpec("fig1_rewards", "Fig. 1: return per training episode, FRL vs MADDPG",
                lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg"), references=REFS),
-               ("algo",)),
+               ("policy",)),
     FigureSpec("fig2_trajectories", "Fig. 2: FRL UAV trajectories, K = 9 and K = 18",
                lambda r, p: _plot().fig2_trajectories(r, p, num_devices=(9, 18), algos=("frl",)),
-               ("algo", "env.num_devices")),
+               ("policy", "env.num_devices")),
     FigureSpec("fig3_aoi_vs_k", "Fig. 3: mean AoI at the UAVs and at the BS vs K, per F",
                lambda r, p: _plot().fig3_aoi_vs_devices(r, p, algo="frl", references=REFS),
-               ("algo", "env.hop1_subcarriers", "env.num_devices")),
+               ("policy", "env.hop1_subcarriers", "env.num_devices")),
     FigureSpec("fig4_uav_compute", "Fig. 4: AoI vs K with UAV compute and relay-only",
                lambda r, p: _plot().fig4_uav_compute(r, p, algos=("frl", "maddpg"),
                                                      references=REFS),
-               ("algo", "env.uav_compute", "env.num_devices")),
+               ("policy", "env.uav_compute", "env.num_devices")),
     FigureSpec("fig5_noma_vs_ofdma", "Fig. 5: AoI vs L, PD-NOMA vs OFDMA",
                lambda r, p: _plot().fig5_aoi_vs_hop2(r, p, algo="frl", references=REFS),
-               ("algo", "env.noma_users", "env.hop2_subcarriers")),
+               ("policy", "env.noma_users", "env.hop2_subcarriers")),
     FigureSpec("fig6_frl_vs_maddpg_l", "Fig. 6: BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA",
                lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
-               ("algo", "env.noma_users", "env.hop2_subcarriers")),
+               ("policy", "env.noma_users", "env.hop2_subcarriers")),
+    FigureSpec("fig8_policies_vs_k",
+               "Fig. 8: BS AoI vs K, every policy (FRL, FRL + prior, MADDPG, MADDPG + prior, "
+               "greedy, static, random) and the bound",
+               lambda r, p: _plot().fig8_policies_vs_devices(r, p),
+               ("policy", "env.num_devices")),
 )}
 EXPERIMENTS = tuple(FIGURES)
 
@@ -158,7 +164,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
             unique.setdefault(str(r.extra.get("key", id(r))), r)
     records = list(unique.values())
     figs = {FIGURES[e].caption: _rel(figure_paths[e][0], docs_path.parent)
-            for e in by_experiment if e in figure_paths}
+            for e in by_experiment if e in figure_paths and e in FIGURES}
     profile = label.rsplit("-", 1)[0]
     page = results_markdown(records, title=f"Results (profile `{profile}`)",
                             overhead_cfg=EnvConfig(), actor_presets=actor_presets(),
@@ -193,9 +199,10 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
     page = f"{head.rstrip()}\n\n{block}\n## {tail}" if sep else f"{page}\n{block}"
     extra = ["", "## Per-figure tables", ""]
     for e, recs in by_experiment.items():
-        extra += [f"### {FIGURES[e].caption}", ""]
-        extra.append(results_table_markdown(recs, by=FIGURES[e].table_by) if recs
-                     else "_no records_")
+        spec = FIGURES.get(e)  # an ad-hoc experiment (no figure): its name, one row per policy
+        extra += [f"### {spec.caption if spec else e}", ""]
+        extra.append(results_table_markdown(recs, by=spec.table_by if spec else ("policy",))
+                     if recs else "_no records_")
         for n in (notes or {}).get(e, ()):
             extra.append(f"\n> note: {n}")
         extra.append("")
