@@ -489,8 +489,10 @@ class TwoHopAoIEnv(EnvBase):
         flat["truncated"] = (state.t >= c.episode_slots).unsqueeze(-1)
         return state, info, flat
 
-    def _to_tensordict(self, flat: dict[str, Tensor]) -> TensorDict:
-        c, bs = self.cfg, tuple(self.batch_size)
+    @staticmethod
+    def _split_groups(flat: dict[str, Tensor]) -> tuple[dict[str, dict[str, Tensor]],
+                                                         dict[str, Tensor]]:
+        """``{"uav.x": …, "state": …}`` -> ``({"uav": {"x": …}, "bs": {}, "info": {}}, {"state": …})``."""
         groups: dict[str, dict[str, Tensor]] = {"uav": {}, "bs": {}, "info": {}}
         root: dict[str, Tensor] = {}
         for key, v in flat.items():
@@ -499,6 +501,11 @@ class TwoHopAoIEnv(EnvBase):
                 groups[head][leaf] = v
             else:
                 root[key] = v
+        return groups, root
+
+    def _to_tensordict(self, flat: dict[str, Tensor]) -> TensorDict:
+        c, bs = self.cfg, tuple(self.batch_size)
+        groups, root = self._split_groups(flat)
         return TensorDict(
             {"uav": TensorDict(groups["uav"], batch_size=(*bs, c.num_uavs)),
              "bs": TensorDict(groups["bs"], batch_size=(*bs, 1)),
@@ -514,14 +521,7 @@ class TwoHopAoIEnv(EnvBase):
         per-entry validation of ``TensorDict(...)``/``set`` is skipped.
         """
         c, bs = self.cfg, tuple(self.batch_size)
-        groups: dict[str, dict[str, Tensor]] = {"uav": {}, "bs": {}, "info": {}}
-        root: dict[str, Tensor] = {}
-        for key, v in flat.items():
-            head, _, leaf = key.partition(".")
-            if leaf:
-                groups[head][leaf] = v
-            else:
-                root[key] = v
+        groups, root = self._split_groups(flat)
         done = terminated | truncated
         flags = {"done": done, "terminated": terminated, "truncated": truncated}
         m_shape = (*bs, c.num_uavs, 1)
