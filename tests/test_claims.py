@@ -8,7 +8,6 @@ the results page from their records; the slow test runs the whole smoke reproduc
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
 from pathlib import Path
@@ -22,6 +21,8 @@ from uavmec.analysis.stats import VERDICTS
 from uavmec.env.config import EnvConfig
 from uavmec.experiments import figures as XF
 from uavmec.experiments import runs as R
+
+from test_experiments import load_reproduce  # tests/ is on sys.path under pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EFFECT = re.compile(r"^[+-]\d+\.\d %$")
@@ -181,14 +182,6 @@ def test_results_page_from_real_tiny_records(tmp_path):
     for policy in ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static"):
         assert f"\n| {policy} | 2 |" in table, policy
     assert "| greedy | 2 |" in table and "| 1.00 ± 0.00 |" in table  # greedy / greedy
-
-
-def load_reproduce():
-    spec = importlib.util.spec_from_file_location("reproduce_figures",
-                                                  ROOT / "experiments" / "reproduce_figures.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.mark.slow
