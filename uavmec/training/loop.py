@@ -15,6 +15,7 @@ writes the uninterrupted run's record bit for bit (docs/training.md).
 from __future__ import annotations
 
 import dataclasses
+import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +31,7 @@ from torchrl.envs.transforms import MultiStepTransform
 from torchrl.modules import AdditiveGaussianModule
 
 from uavmec.checkpoints import LEARNER_ENV_KEYS, check_resume
+from uavmec.training.preemption import DeferredSignals
 from uavmec.cli import UsageError
 from uavmec.env.config import EnvConfig
 from uavmec.env.two_hop import TwoHopAoIEnv
@@ -417,53 +419,59 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
             load_collector_state(collector, saved["collector"], device=device)
             load_rng_state(saved["rng"])  # last: building the collector drew from them
         it = start_iter
-        for batch in collector:
-            frames += batch.numel()
-            for rec in tracker.update(batch, frames):
-                history["train_rewards"].append(rec)
+        with DeferredSignals() as signals:  # time-limit signals wait for a checkpoint
+            for batch in collector:
+                frames += batch.numel()
+                for rec in tracker.update(batch, frames):
+                    history["train_rewards"].append(rec)
+                    if logger is not None:
+                        logger.log_scalar("train/uav/episode_reward", rec["uav"], step=frames)
+                        logger.log_scalar("train/bs/episode_reward", rec["bs"], step=frames)
+                flat = _to_replay(batch, multistep)
+                if flat is not None:
+                    buffer.extend(flat)
+                logs: dict[str, float] = {}
+                if it - (start_iter if legacy else 0) >= profile.warmup_iters:  # legacy: refill
+                    for _ in range(profile.updates_per_iter):
+                        logs = learner.update(buffer.sample())
+                for noise in noises:
+                    noise.step(1)
+                it += 1
+                running_aoi = float(batch["next", "info", "aoi_bs"].mean())
+                if logs:
+                    history["losses"].append({"iteration": it, **{k: v for k, v in logs.items()
+                                                                   if k.startswith("loss")}})
                 if logger is not None:
-                    logger.log_scalar("train/uav/episode_reward", rec["uav"], step=frames)
-                    logger.log_scalar("train/bs/episode_reward", rec["bs"], step=frames)
-            flat = _to_replay(batch, multistep)
-            if flat is not None:
-                buffer.extend(flat)
-            logs: dict[str, float] = {}
-            if it - (start_iter if legacy else 0) >= profile.warmup_iters:  # legacy: refill
-                for _ in range(profile.updates_per_iter):
-                    logs = learner.update(buffer.sample())
-            for noise in noises:
-                noise.step(1)
-            it += 1
-            running_aoi = float(batch["next", "info", "aoi_bs"].mean())
-            if logs:
-                history["losses"].append({"iteration": it, **{k: v for k, v in logs.items()
-                                                               if k.startswith("loss")}})
-            if logger is not None:
-                logger.log_scalar("collection/aoi_bs", running_aoi, step=frames)
-                for k, v in logs.items():
-                    if k.startswith("loss"):
-                        logger.log_scalar(f"train/{k}", v, step=frames)
-            if it % profile.eval_every == 0 or it == profile.iterations:
-                evaluate(it)
-            if it % profile.checkpoint_every == 0 or it == profile.iterations:
-                atomic_torch_save(ckpt_path, {
-                    "iteration": it, "algo": name, "profile": profile.name,
-                    "learner": learner.state_dict(), "history": history, "frames": frames,
-                    "wall_s": wall_before + time.perf_counter() - t0,
-                    "torch_rng": torch.get_rng_state(), "env": env_cfg.to_dict(),
-                    "config": run_cfg,
-                    "collection": {
-                        "replay": replay_state(buffer), "prefill_frames": prefill_frames,
-                        "env": env_base(env).runtime_state(),
-                        "collector": collector_state(collector),
-                        "multistep": multistep_state(multistep),
-                        "noise": [noise.state_dict() for noise in noises],
-                        "tracker": tracker.state_dict(), "rng": rng_state(device)}})
-            if bar is not None:
-                last_eval = history["eval"][-1]["aoi_bs"]
-                bar.set_postfix(aoi_bs=f"{running_aoi:.2f}", eval_bs=f"{last_eval:.2f}",
-                                sigma=f"{float(noises[0].sigma):.3f}")
-                bar.update(1)
+                    logger.log_scalar("collection/aoi_bs", running_aoi, step=frames)
+                    for k, v in logs.items():
+                        if k.startswith("loss"):
+                            logger.log_scalar(f"train/{k}", v, step=frames)
+                if it % profile.eval_every == 0 or it == profile.iterations:
+                    evaluate(it)
+                stop = signals.pending is not None  # a later signal waits for the next iteration
+                if it % profile.checkpoint_every == 0 or it == profile.iterations or stop:
+                    atomic_torch_save(ckpt_path, {
+                        "iteration": it, "algo": name, "profile": profile.name,
+                        "learner": learner.state_dict(), "history": history, "frames": frames,
+                        "wall_s": wall_before + time.perf_counter() - t0,
+                        "torch_rng": torch.get_rng_state(), "env": env_cfg.to_dict(),
+                        "config": run_cfg,
+                        "collection": {
+                            "replay": replay_state(buffer), "prefill_frames": prefill_frames,
+                            "env": env_base(env).runtime_state(),
+                            "collector": collector_state(collector),
+                            "multistep": multistep_state(multistep),
+                            "noise": [noise.state_dict() for noise in noises],
+                            "tracker": tracker.state_dict(), "rng": rng_state(device)}})
+                if bar is not None:
+                    last_eval = history["eval"][-1]["aoi_bs"]
+                    bar.set_postfix(aoi_bs=f"{running_aoi:.2f}", eval_bs=f"{last_eval:.2f}",
+                                    sigma=f"{float(noises[0].sigma):.3f}")
+                    bar.update(1)
+                if stop:  # checkpointed above: now requeue and exit (submitit's handler)
+                    print(f"preemption: {signal.Signals(signals.pending).name} during iteration "
+                          f"{it}; checkpointed {ckpt_path} at iteration {it}")
+                    signals.deliver()
         collector.shutdown()
     elif saved is not None:  # resumed from the last checkpoint: only the final evaluation is left
         load_rng_state(saved["rng"])
