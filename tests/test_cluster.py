@@ -10,8 +10,10 @@ One sweep (``+experiment=fig1_rewards``, ``frl`` and ``greedy`` × seeds 0, 1, a
 scenario, the smoke profile) goes through ``sbatch`` as one job array. While it runs,
 the ``frl`` seed-0 job gets SLURM's time-limit warning signal (``scancel --signal=USR2``,
 what ``sbatch --signal=USR2@signal_delay_s`` sends before the time limit) right after its
-first checkpoint: submitit checkpoints the call, requeues it, and the requeued job
-resumes the training from ``runs/<key>/checkpoints/last.pt``. The same sweep is run
+first checkpoint (iteration 12): the training loop defers the signal to the end of the
+iteration it arrives in, checkpoints there (``uavmec/training/preemption.py``), then
+submitit's handler checkpoints the call, requeues it, and the requeued job resumes the
+training from ``runs/<key>/checkpoints/last.pt``. The same sweep is run
 locally (joblib), uninterrupted, for reference, and the tests check
 
 * every record lands in the cache and equals the local sweep's, the requeued run's
@@ -280,9 +282,14 @@ def test_interrupted_job_was_requeued_and_resumed_from_its_checkpoint(sweeps, en
     assert "Caught signal SIGUSR2" in log and "this job is timed-out" in log, log[-3000:]
     assert "Exiting gracefully after preemption/timeout" in log, log[-3000:]
     assert log.count("Starting with JobEnvironment") >= 2, log[-3000:]
+    # the loop checkpointed the iteration the signal came in before submitit's handler ran
+    stopped = re.search(r"preemption: SIGUSR2 during iteration (\d+); checkpointed", log)
+    assert stopped, log[-3000:]
+    at = int(stopped.group(1))
+    assert CHECKPOINT_ITER < at < 24, log[-3000:]
     # the requeued job continued from that checkpoint (it did not retrain from scratch) ...
-    assert re.search(rf"resume: continuing \S+last\.pt from iteration {CHECKPOINT_ITER} of 24",
-                     log), log[-3000:]
+    assert re.search(rf"resume: continuing \S+last\.pt from iteration {at} of 24", log), \
+        log[-3000:]
     # ... and wrote the record the uninterrupted run writes
     got = R.ResultStore(sweeps["slurm"]).load(key)
     whole = R.ResultStore(sweeps["local"]).load(key)
