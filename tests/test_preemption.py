@@ -51,13 +51,15 @@ def test_a_signal_waits_for_deliver(usr2_handler):
     assert calls == [signal.SIGUSR2]  # delivered once, not again on leaving
 
 
-def test_a_signal_still_pending_is_delivered_on_leaving(usr2_handler):
+def test_a_signal_after_the_last_safe_point_is_dropped(usr2_handler, capsys):
+    """Only the end of the run is left then: it finishes instead of being requeued."""
     handler, calls = usr2_handler
-    with DeferredSignals():
+    with DeferredSignals() as signals:
         os.kill(os.getpid(), signal.SIGUSR2)
         assert calls == []
-    assert calls == [signal.SIGUSR2]
+    assert calls == [] and signals.pending is None
     assert signal.getsignal(signal.SIGUSR2) is handler
+    assert "SIGUSR2 after the last iteration" in capsys.readouterr().out
 
 
 def test_default_actions_are_left_alone():
@@ -145,3 +147,23 @@ def test_without_a_handler_training_is_unchanged(tmp_path, monkeypatch):
         for s, h in zip((signal.SIGUSR1, signal.SIGUSR2), old):
             signal.signal(s, h)
     assert seen == [{}]
+
+
+def test_a_signal_in_the_final_evaluation_lets_the_run_finish(tmp_path, monkeypatch, usr2_handler,
+                                                              capsys):
+    handler, calls = usr2_handler
+    real = loop.evaluate_policy
+
+    def evaluate(*args, **kw):
+        if kw.get("keep_trajectory"):  # the final evaluation, after the last iteration
+            os.kill(os.getpid(), signal.SIGUSR2)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(loop, "evaluate_policy", evaluate)
+    cfg = EnvConfig.from_dict(TINY_ENV)
+    profile = Profile.from_dict(dict(SMOKE, iterations=3, checkpoint_every=3, eval_every=3))
+    out = train(cfg, algo={"name": "frl"}, profile=profile, seed=0, run_dir=tmp_path,
+                progress=False)
+    assert out["final"]["aoi_bs"] > 0 and calls == []
+    assert signal.getsignal(signal.SIGUSR2) is handler
+    assert "SIGUSR2 after the last iteration; the run finishes" in capsys.readouterr().out

@@ -409,17 +409,19 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     if progress and remaining > 0:
         from tqdm.auto import tqdm
         bar = tqdm(total=profile.iterations, initial=start_iter, desc=f"{name}", unit="it")
-    if remaining > 0:
-        per_iter = profile.num_envs * profile.steps_per_iter
-        collector = Collector(env, explore, frames_per_batch=per_iter,
-                              total_frames=(remaining if legacy else profile.iterations) * per_iter,
-                              device=device, auto_register_policy_transforms=False)
-        if saved is not None:  # the envs mid-episode, as the checkpoint left them
-            env_base(env).load_runtime_state(saved["env"])
-            load_collector_state(collector, saved["collector"], device=device)
-            load_rng_state(saved["rng"])  # last: building the collector drew from them
-        it = start_iter
-        with DeferredSignals() as signals:  # time-limit signals wait for a checkpoint
+    # a time-limit signal (SLURM via submitit) waits for the end of its iteration, which is
+    # checkpointed before the handler requeues the job; after the last one it is dropped
+    with DeferredSignals() as signals:
+        if remaining > 0:
+            per_iter = profile.num_envs * profile.steps_per_iter
+            total = (remaining if legacy else profile.iterations) * per_iter
+            collector = Collector(env, explore, frames_per_batch=per_iter, total_frames=total,
+                                  device=device, auto_register_policy_transforms=False)
+            if saved is not None:  # the envs mid-episode, as the checkpoint left them
+                env_base(env).load_runtime_state(saved["env"])
+                load_collector_state(collector, saved["collector"], device=device)
+                load_rng_state(saved["rng"])  # last: building the collector drew from them
+            it = start_iter
             for batch in collector:
                 frames += batch.numel()
                 for rec in tracker.update(batch, frames):
@@ -472,15 +474,15 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                     print(f"preemption: {signal.Signals(signals.pending).name} during iteration "
                           f"{it}; checkpointed {ckpt_path} at iteration {it}")
                     signals.deliver()
-        collector.shutdown()
-    elif saved is not None:  # resumed from the last checkpoint: only the final evaluation is left
-        load_rng_state(saved["rng"])
-    if bar is not None:
-        bar.close()
-    wall = wall_before + time.perf_counter() - t0
-    final = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
-                            seed=eval_seed, device=device, keep_trajectory=True,
-                            prior=learner.prior)
+            collector.shutdown()
+        elif saved is not None:  # resumed from the last checkpoint: only the final evaluation is left
+            load_rng_state(saved["rng"])
+        if bar is not None:
+            bar.close()
+        wall = wall_before + time.perf_counter() - t0
+        final = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
+                                seed=eval_seed, device=device, keep_trajectory=True,
+                                prior=learner.prior)
     return {"history": history, "final": final, "learner": learner, "wall_s": wall,
             "frames": frames, "eval_seed": eval_seed, "prefill_frames": prefill_frames}
 

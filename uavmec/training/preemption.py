@@ -15,7 +15,8 @@ asynchronously, that handler is a race with the training:
 :class:`DeferredSignals` records such a signal while the loop runs and hands it to the
 original handler only at a safe point (after the iteration's checkpoint), from the main
 thread; the handler's ``scontrol`` runs with ``SIGTERM`` ignored
-(:func:`run_ignoring_sigterm`). Without a Python-level handler (a plain local run) it
+(:func:`run_ignoring_sigterm`). A signal after the last iteration is dropped: the run
+ends sooner than the time limit. Without a Python-level handler (a plain local run) it
 changes nothing: the signal keeps its default action.
 """
 
@@ -74,8 +75,9 @@ class DeferredSignals:
     signals.deliver()``. :meth:`deliver` restores the original handlers and calls the
     one of the first signal received, from the caller's frame (submitit's requeues the
     job and raises ``SystemExit``, which then leaves the loop cleanly). Leaving the
-    block restores the handlers; a signal still pending then is delivered, so a signal
-    that came after the last safe point is never lost.
+    block restores the handlers and drops a signal still pending: it came after the
+    last safe point, when only the end of the run (final evaluation, record) is left,
+    which is shorter than SLURM's warning (``signal_delay_s``, 120 s by default).
     """
 
     def __init__(self, signums: Sequence[int] = DEFERRED) -> None:
@@ -121,6 +123,8 @@ class DeferredSignals:
             handler(signum, None)
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None and self.received:
-            self.deliver()
+        if self.received and exc_type is None:
+            names = ", ".join(signal.Signals(s).name for s in self.received)
+            print(f"preemption: {names} after the last iteration; the run finishes instead")
+        self.received.clear()
         self.restore()
