@@ -1,18 +1,36 @@
 """Gradient-update throughput of the learners (a benchmark, not a test).
 
-Times ``Learner.update`` on replay-shaped synthetic batches for FRL and MADDPG
-at the ``quick`` and ``paper`` network sizes on the default scenario, and
-prints updates per second (one critic step each; actor steps as scheduled).
+Times ``Learner.update`` (one critic step each; actor steps, soft updates and federation
+as scheduled) on a replay-shaped synthetic batch of the default scenario and prints
+updates per second for each (algorithm, network size) asked for.
 
-Usage: ``python experiments/bench_learner.py [--threads 1] [--seconds 10]``
+``--learning`` picks the learner options: ``default`` (``make_learner``'s own defaults:
+MLP actors and critics, what the bench measured before the learning work), ``quick``
+(the ``quick`` profile's ``learning`` block: device critic, cell move head, n-step, …:
+what ``make train`` runs) or ``quick_prior`` (``algo.prior=greedy``: the profile's
+``prior_learning`` block on top). The critic warm-up is skipped, so actor steps are
+timed too.
+
+Usage::
+
+    python experiments/bench_learner.py [--algo frl maddpg] [--net quick paper]
+        [--learning default|quick|quick_prior] [--batch N] [--seconds 10] [--threads 1]
+        [--json] [--out results/bench_learner.json]
+
+``--json`` prints the whole result as one JSON line last (``rows[i].updates_per_s``); the
+result is also written to ``--out`` (atomically) unless ``--out ''``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import platform
+import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -20,6 +38,7 @@ from uavmec.env.config import EnvConfig
 from uavmec.objectives.common import fake_batch
 from uavmec.training.learner import make_learner
 
+ROOT = Path(__file__).resolve().parents[1]
 NETS = {
     "quick": {"actor_hidden": [128, 128], "local_critic_hidden": [128, 128],
               "global_critic_hidden": [128, 128]},
@@ -27,33 +46,99 @@ NETS = {
               "global_critic_hidden": [2048, 1024]},
 }
 BATCH = {"quick": 128, "paper": 64}
+LEARNING = ("default", "quick", "quick_prior")
 
 
-def main() -> None:
+def learner_options(algo: str, learning: str) -> tuple[EnvConfig, dict[str, Any]]:
+    """``(env config, make_learner keywords)`` of ``learning`` for ``algo`` (module docstring)."""
+    cfg = EnvConfig()
+    if learning == "default":
+        return cfg, {}
+    from omegaconf import OmegaConf
+
+    from uavmec.checkpoints import LEARNER_ENV_KEYS
+    from uavmec.training.loop import Profile, resolve_learning, training_env_config
+
+    profile = Profile.from_dict(OmegaConf.to_container(
+        OmegaConf.load(ROOT / "conf" / "profile" / "quick.yaml")))
+    algo_cfg: dict[str, Any] = {"name": algo}
+    if learning == "quick_prior":
+        algo_cfg["prior"] = "greedy"
+    hyper = resolve_learning(algo_cfg, profile)
+    cfg = training_env_config(cfg, hyper)
+    for key in (*LEARNER_ENV_KEYS, "name"):
+        hyper.pop(key, None)
+    hyper["critic_warmup"] = 0
+    return cfg, hyper
+
+
+def measure(algo: str, net: str, learning: str, batch_size: int, seconds: float) -> float:
+    """Updates per second of one learner, after two warm-up updates."""
+    cfg, hyper = learner_options(algo, learning)
+    gen = torch.Generator().manual_seed(0)
+    batch = fake_batch(cfg, batch_size, generator=gen)
+    learner = make_learner(algo, cfg, net=NETS[net], seed=0, **hyper)
+    if learner.prior is not None:  # a residual actor also reads the prior's actions
+        for group in ("uav", "bs"):
+            action = batch.get((group, "action"))
+            for key in ((group, "prior_action"), ("next", group, "prior_action")):
+                batch.set(key, torch.rand(action.shape, generator=gen) * 2.0 - 1.0)
+    for _ in range(2):
+        learner.update(batch)
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds or n < 3:
+        learner.update(batch)
+        n += 1
+    return n / (time.perf_counter() - t0)
+
+
+def _commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
+                              capture_output=True, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--algo", nargs="+", choices=("frl", "maddpg"), default=["frl", "maddpg"])
+    p.add_argument("--net", nargs="+", choices=tuple(NETS), default=list(NETS))
+    p.add_argument("--learning", choices=LEARNING, default="default")
+    p.add_argument("--batch", type=int, default=None, help="default: 128 (quick), 64 (paper)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--json", action="store_true", help="print the result as one JSON line last")
     p.add_argument("--out", default="results/bench_learner.json")
-    a = p.parse_args()
+    a = p.parse_args(argv)
+    if a.batch is not None and a.batch < 1:
+        p.error(f"--batch must be ≥ 1, got {a.batch}")
+    if a.threads < 1 or a.seconds <= 0:
+        p.error(f"--threads must be ≥ 1 and --seconds > 0, got {a.threads}, {a.seconds}")
     torch.set_num_threads(a.threads)
-    cfg = EnvConfig()
     rows = []
-    for size, net in NETS.items():
-        batch = fake_batch(cfg, BATCH[size], generator=torch.Generator().manual_seed(0))
-        for algo in ("frl", "maddpg"):
-            learner = make_learner(algo, cfg, net=net, seed=0)
-            for _ in range(2):
-                learner.update(batch)
-            n, t0 = 0, time.perf_counter()
-            while time.perf_counter() - t0 < a.seconds or n < 3:
-                learner.update(batch)
-                n += 1
-            rate = n / (time.perf_counter() - t0)
-            rows.append({"net": size, "algo": algo, "batch": BATCH[size], "updates_per_s": rate})
-            print(f"{size:6s} {algo:7s} batch {BATCH[size]:4d}: {rate:8.2f} updates/s", flush=True)
-    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.out).write_text(json.dumps({"threads": a.threads, "rows": rows}, indent=2))
+    for net in a.net:
+        for algo in a.algo:
+            batch = a.batch or BATCH[net]
+            rate = measure(algo, net, a.learning, batch, a.seconds)
+            rows.append({"net": net, "algo": algo, "learning": a.learning, "batch": batch,
+                         "updates_per_s": rate})
+            print(f"{net:6s} {algo:7s} {a.learning:11s} batch {batch:4d}: {rate:8.2f} updates/s",
+                  flush=True)
+    result = {"threads": a.threads, "seconds": a.seconds, "rows": rows, "commit": _commit(),
+              "machine": f"{platform.machine()} {os.cpu_count()} CPUs, torch {torch.__version__}",
+              "load_avg": list(os.getloadavg()),
+              "command": "python experiments/bench_learner.py " + " ".join(argv or [])}
+    if a.out:
+        from uavmec.io import atomic_write_json
+
+        atomic_write_json(ROOT / a.out if not Path(a.out).is_absolute() else Path(a.out), result)
+    if a.json:
+        print(json.dumps(result))
+    return result
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(sys.argv[1:])

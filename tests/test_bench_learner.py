@@ -1,0 +1,49 @@
+"""``experiments/bench_learner.py``'s interface (its numbers are measured, never tested here)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("bench_learner",
+                                                  ROOT / "experiments" / "bench_learner.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("learning", ["default", "quick_prior"])
+def test_json_last_line_and_record(tmp_path, capsys, learning):
+    out = tmp_path / "bench.json"
+    threads = torch.get_num_threads()
+    try:
+        _bench().main(["--algo", "frl", "--net", "quick", "--batch", "8", "--seconds", "0.01",
+                       "--learning", learning, "--json", "--out", str(out)])
+    finally:
+        torch.set_num_threads(threads)
+    last = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert json.loads(out.read_text()) == last
+    (row,) = last["rows"]
+    assert (row["algo"], row["net"], row["learning"], row["batch"]) == ("frl", "quick", learning, 8)
+    assert row["updates_per_s"] > 0 and last["threads"] == 1
+
+
+def test_quick_learning_is_the_profiles():
+    cfg, hyper = _bench().learner_options("frl", "quick_prior")
+    assert hyper["critic_arch"] == "device_select" and hyper["learn"] == ["score"]
+    assert hyper["prior"] == "greedy" and hyper["critic_warmup"] == 0
+    assert "name" not in hyper and cfg.num_devices == 15
+
+
+def test_bad_values_are_refused(capsys):
+    with pytest.raises(SystemExit):
+        _bench().main(["--batch", "0"])
+    assert "--batch" in capsys.readouterr().err
