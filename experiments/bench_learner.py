@@ -15,9 +15,11 @@ Usage::
 
     python experiments/bench_learner.py [--algo frl maddpg] [--net quick paper]
         [--learning default|quick|quick_prior] [--batch N] [--seconds 10] [--threads 1]
-        [--json] [--out results/bench_learner.json]
+        [--json] [--breakdown U] [--out results/bench_learner.json]
 
-``--json`` prints the whole result as one JSON line last (``rows[i].updates_per_s``); the
+``--breakdown U`` also times the parts of U updates (loss methods, each optimizer step
+with its backward pass, the soft update; ms per update; nested methods are inside their
+callers). ``--json`` prints the whole result as one JSON line last (``rows[i].updates_per_s``); the
 result is also written to ``--out`` (atomically) unless ``--out ''``.
 """
 
@@ -72,8 +74,55 @@ def learner_options(algo: str, learning: str) -> tuple[EnvConfig, dict[str, Any]
     return cfg, hyper
 
 
-def measure(algo: str, net: str, learning: str, batch_size: int, seconds: float) -> float:
-    """Updates per second of one learner, after two warm-up updates."""
+PARTS = ("critic_loss", "global_target", "target_values", "smoothed_target_actions",
+         "target_policy_actions", "actor_loss", "online_actions")
+"""Loss methods timed by ``--breakdown`` (those the loss has; nested ones are included in
+their callers' times)."""
+
+
+def _timed(obj: Any, name: str, times: dict[str, float]) -> None:
+    """Wrap ``obj.name`` so that its wall time accumulates in ``times[name]``."""
+    inner = getattr(obj, name)
+
+    def timed(*args, **kw):
+        t0 = time.perf_counter()
+        try:
+            return inner(*args, **kw)
+        finally:
+            times[name] = times.get(name, 0.0) + time.perf_counter() - t0
+
+    setattr(obj, name, timed)
+
+
+def breakdown(learner: Any, batch: Any, updates: int) -> dict[str, float]:
+    """Milliseconds per update spent in each part (loss methods, the two optimizer steps
+    with their backward passes, the soft update), over ``updates`` updates."""
+    times: dict[str, float] = {}
+    for name in PARTS:
+        if hasattr(learner.loss, name):
+            _timed(learner.loss, name, times)
+    step = learner._step
+
+    def timed_step(optim, loss):
+        t0 = time.perf_counter()
+        try:
+            return step(optim, loss)
+        finally:
+            key = "backward_step_critic" if optim is learner.critic_optim else "backward_step_actor"
+            times[key] = times.get(key, 0.0) + time.perf_counter() - t0
+
+    learner._step = timed_step
+    _timed(learner.target_updater, "step", times)
+    t0 = time.perf_counter()
+    for _ in range(updates):
+        learner.update(batch)
+    times["update"] = time.perf_counter() - t0
+    times["soft_update"] = times.pop("step", 0.0)
+    return {k: 1e3 * v / updates for k, v in times.items()}
+
+
+def make(algo: str, net: str, learning: str, batch_size: int) -> tuple[Any, Any]:
+    """A fresh learner and its synthetic batch."""
     cfg, hyper = learner_options(algo, learning)
     gen = torch.Generator().manual_seed(0)
     batch = fake_batch(cfg, batch_size, generator=gen)
@@ -83,6 +132,12 @@ def measure(algo: str, net: str, learning: str, batch_size: int, seconds: float)
             action = batch.get((group, "action"))
             for key in ((group, "prior_action"), ("next", group, "prior_action")):
                 batch.set(key, torch.rand(action.shape, generator=gen) * 2.0 - 1.0)
+    return learner, batch
+
+
+def measure(algo: str, net: str, learning: str, batch_size: int, seconds: float) -> float:
+    """Updates per second of one learner, after two warm-up updates."""
+    learner, batch = make(algo, net, learning, batch_size)
     for _ in range(2):
         learner.update(batch)
     n, t0 = 0, time.perf_counter()
@@ -109,6 +164,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--json", action="store_true", help="print the result as one JSON line last")
+    p.add_argument("--breakdown", type=int, default=0, metavar="U",
+                   help="also time the parts of U updates (ms per update)")
     p.add_argument("--out", default="results/bench_learner.json")
     a = p.parse_args(argv)
     if a.batch is not None and a.batch < 1:
@@ -121,10 +178,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for algo in a.algo:
             batch = a.batch or BATCH[net]
             rate = measure(algo, net, a.learning, batch, a.seconds)
-            rows.append({"net": net, "algo": algo, "learning": a.learning, "batch": batch,
-                         "updates_per_s": rate})
+            row = {"net": net, "algo": algo, "learning": a.learning, "batch": batch,
+                   "updates_per_s": rate}
             print(f"{net:6s} {algo:7s} {a.learning:11s} batch {batch:4d}: {rate:8.2f} updates/s",
                   flush=True)
+            if a.breakdown:
+                learner, data = make(algo, net, a.learning, batch)
+                for _ in range(2):
+                    learner.update(data)
+                row["ms_per_update"] = breakdown(learner, data, a.breakdown)
+                for part, ms in row["ms_per_update"].items():
+                    print(f"    {part:26s} {ms:8.1f} ms/update", flush=True)
+            rows.append(row)
     result = {"threads": a.threads, "seconds": a.seconds, "rows": rows, "commit": _commit(),
               "machine": f"{platform.machine()} {os.cpu_count()} CPUs, torch {torch.__version__}",
               "load_avg": list(os.getloadavg()),

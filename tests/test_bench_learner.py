@@ -26,7 +26,7 @@ def test_json_last_line_and_record(tmp_path, capsys, learning):
     threads = torch.get_num_threads()
     try:
         _bench().main(["--algo", "frl", "--net", "quick", "--batch", "8", "--seconds", "0.01",
-                       "--learning", learning, "--json", "--out", str(out)])
+                       "--learning", learning, "--json", "--breakdown", "2", "--out", str(out)])
     finally:
         torch.set_num_threads(threads)
     last = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
@@ -34,6 +34,9 @@ def test_json_last_line_and_record(tmp_path, capsys, learning):
     (row,) = last["rows"]
     assert (row["algo"], row["net"], row["learning"], row["batch"]) == ("frl", "quick", learning, 8)
     assert row["updates_per_s"] > 0 and last["threads"] == 1
+    parts = row["ms_per_update"]  # the parts are inside the whole update
+    assert {"update", "critic_loss", "backward_step_critic", "soft_update"} <= set(parts)
+    assert parts["critic_loss"] + parts["backward_step_critic"] < parts["update"]
 
 
 def test_quick_learning_is_the_profiles():
