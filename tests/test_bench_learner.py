@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 import torch
 
-ROOT = Path(__file__).resolve().parents[1]
+from test_experiments import load_script
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_learner",
-                                                  ROOT / "experiments" / "bench_learner.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("bench_learner")
 
 
 @pytest.mark.parametrize("learning", ["default", "quick_prior"])

@@ -317,12 +317,16 @@ def synthetic(job: R.Job) -> RunRecord:
                                           "eval_seed": s.seed + s.eval_seed_offset}, **kw)
 
 
-def load_reproduce():
-    spec = importlib.util.spec_from_file_location("reproduce_figures",
-                                                  ROOT / "experiments" / "reproduce_figures.py")
+def load_script(name: str):
+    """``experiments/<name>.py`` as a module (the scripts are not a package)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def load_reproduce():
+    return load_script("reproduce_figures")
 
 
 def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
