@@ -1,0 +1,46 @@
+"""``experiments/bench_learner.py``'s interface (its numbers are measured, never tested here)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from test_experiments import load_script
+
+
+def _bench():
+    return load_script("bench_learner")
+
+
+@pytest.mark.parametrize("learning", ["default", "quick_prior"])
+def test_json_last_line_and_record(tmp_path, capsys, learning):
+    out = tmp_path / "bench.json"
+    threads = torch.get_num_threads()
+    try:
+        _bench().main(["--algo", "frl", "--net", "quick", "--batch", "8", "--seconds", "0.01",
+                       "--learning", learning, "--json", "--breakdown", "2", "--out", str(out)])
+    finally:
+        torch.set_num_threads(threads)
+    last = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert json.loads(out.read_text()) == last
+    (row,) = last["rows"]
+    assert (row["algo"], row["net"], row["learning"], row["batch"]) == ("frl", "quick", learning, 8)
+    assert row["updates_per_s"] > 0 and last["threads"] == 1
+    parts = row["ms_per_update"]  # the parts are inside the whole update
+    assert {"update", "critic_loss", "backward_step_critic", "soft_update"} <= set(parts)
+    assert parts["critic_loss"] + parts["backward_step_critic"] < parts["update"]
+
+
+def test_quick_learning_is_the_profiles():
+    cfg, hyper = _bench().learner_options("frl", "quick_prior")
+    assert hyper["critic_arch"] == "device_select" and hyper["learn"] == ["score"]
+    assert hyper["prior"] == "greedy" and hyper["critic_warmup"] == 0
+    assert "name" not in hyper and cfg.num_devices == 15
+
+
+def test_bad_values_are_refused(capsys):
+    with pytest.raises(SystemExit):
+        _bench().main(["--batch", "0"])
+    assert "--batch" in capsys.readouterr().err
