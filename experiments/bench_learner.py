@@ -28,15 +28,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import subprocess
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import torch
 
 from uavmec.env.config import EnvConfig
+from uavmec.experiments.figures import machine_description
+from uavmec.experiments.runs import code_version
 from uavmec.objectives.common import fake_batch
 from uavmec.training.learner import make_learner
 
@@ -58,18 +58,17 @@ def learner_options(algo: str, learning: str) -> tuple[EnvConfig, dict[str, Any]
         return cfg, {}
     from omegaconf import OmegaConf
 
-    from uavmec.checkpoints import LEARNER_ENV_KEYS
-    from uavmec.training.loop import Profile, resolve_learning, training_env_config
+    from uavmec.training.loop import (Profile, learner_keywords, resolve_learning,
+                                      training_env_config)
 
     profile = Profile.from_dict(OmegaConf.to_container(
         OmegaConf.load(ROOT / "conf" / "profile" / "quick.yaml")))
     algo_cfg: dict[str, Any] = {"name": algo}
     if learning == "quick_prior":
         algo_cfg["prior"] = "greedy"
-    hyper = resolve_learning(algo_cfg, profile)
-    cfg = training_env_config(cfg, hyper)
-    for key in (*LEARNER_ENV_KEYS, "name"):
-        hyper.pop(key, None)
+    resolved = resolve_learning(algo_cfg, profile)  # as uavmec.training.loop.train does
+    cfg = training_env_config(cfg, resolved)
+    _, hyper = learner_keywords(resolved)
     hyper["critic_warmup"] = 0
     return cfg, hyper
 
@@ -80,8 +79,10 @@ PARTS = ("critic_loss", "global_target", "target_values", "smoothed_target_actio
 their callers' times)."""
 
 
-def _timed(obj: Any, name: str, times: dict[str, float]) -> None:
-    """Wrap ``obj.name`` so that its wall time accumulates in ``times[name]``."""
+def _timed(obj: Any, name: str, times: dict[str, float],
+           label: Callable[..., str] | None = None) -> None:
+    """Wrap ``obj.name`` so that its wall time accumulates in ``times[label(*args)]``
+    (``times[name]`` without ``label``)."""
     inner = getattr(obj, name)
 
     def timed(*args, **kw):
@@ -89,7 +90,8 @@ def _timed(obj: Any, name: str, times: dict[str, float]) -> None:
         try:
             return inner(*args, **kw)
         finally:
-            times[name] = times.get(name, 0.0) + time.perf_counter() - t0
+            key = label(*args) if label is not None else name
+            times[key] = times.get(key, 0.0) + time.perf_counter() - t0
 
     setattr(obj, name, timed)
 
@@ -101,23 +103,13 @@ def breakdown(learner: Any, batch: Any, updates: int) -> dict[str, float]:
     for name in PARTS:
         if hasattr(learner.loss, name):
             _timed(learner.loss, name, times)
-    step = learner._step
-
-    def timed_step(optim, loss):
-        t0 = time.perf_counter()
-        try:
-            return step(optim, loss)
-        finally:
-            key = "backward_step_critic" if optim is learner.critic_optim else "backward_step_actor"
-            times[key] = times.get(key, 0.0) + time.perf_counter() - t0
-
-    learner._step = timed_step
-    _timed(learner.target_updater, "step", times)
+    _timed(learner, "_step", times, label=lambda optim, loss: "backward_step_critic"
+           if optim is learner.critic_optim else "backward_step_actor")
+    _timed(learner.target_updater, "step", times, label=lambda: "soft_update")
     t0 = time.perf_counter()
     for _ in range(updates):
         learner.update(batch)
     times["update"] = time.perf_counter() - t0
-    times["soft_update"] = times.pop("step", 0.0)
     return {k: 1e3 * v / updates for k, v in times.items()}
 
 
@@ -135,9 +127,8 @@ def make(algo: str, net: str, learning: str, batch_size: int) -> tuple[Any, Any]
     return learner, batch
 
 
-def measure(algo: str, net: str, learning: str, batch_size: int, seconds: float) -> float:
-    """Updates per second of one learner, after two warm-up updates."""
-    learner, batch = make(algo, net, learning, batch_size)
+def measure(learner: Any, batch: Any, seconds: float) -> float:
+    """Updates per second of ``learner`` on ``batch``, after two warm-up updates."""
     for _ in range(2):
         learner.update(batch)
     n, t0 = 0, time.perf_counter()
@@ -145,14 +136,6 @@ def measure(algo: str, net: str, learning: str, batch_size: int, seconds: float)
         learner.update(batch)
         n += 1
     return n / (time.perf_counter() - t0)
-
-
-def _commit() -> str | None:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
-                              capture_output=True, timeout=10).stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        return None
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -177,27 +160,25 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for net in a.net:
         for algo in a.algo:
             batch = a.batch or BATCH[net]
-            rate = measure(algo, net, a.learning, batch, a.seconds)
+            learner, data = make(algo, net, a.learning, batch)
+            rate = measure(learner, data, a.seconds)
             row = {"net": net, "algo": algo, "learning": a.learning, "batch": batch,
                    "updates_per_s": rate}
             print(f"{net:6s} {algo:7s} {a.learning:11s} batch {batch:4d}: {rate:8.2f} updates/s",
                   flush=True)
-            if a.breakdown:
-                learner, data = make(algo, net, a.learning, batch)
-                for _ in range(2):
-                    learner.update(data)
+            if a.breakdown:  # the same learner, warmed up by the measurement
                 row["ms_per_update"] = breakdown(learner, data, a.breakdown)
                 for part, ms in row["ms_per_update"].items():
                     print(f"    {part:26s} {ms:8.1f} ms/update", flush=True)
             rows.append(row)
-    result = {"threads": a.threads, "seconds": a.seconds, "rows": rows, "commit": _commit(),
-              "machine": f"{platform.machine()} {os.cpu_count()} CPUs, torch {torch.__version__}",
+    result = {"threads": a.threads, "seconds": a.seconds, "rows": rows,
+              "commit": code_version(ROOT), "machine": machine_description(),
               "load_avg": list(os.getloadavg()),
               "command": "python experiments/bench_learner.py " + " ".join(argv or [])}
     if a.out:
         from uavmec.io import atomic_write_json
 
-        atomic_write_json(ROOT / a.out if not Path(a.out).is_absolute() else Path(a.out), result)
+        atomic_write_json(ROOT / a.out, result)  # an absolute --out stays as it is
     if a.json:
         print(json.dumps(result))
     return result

@@ -88,6 +88,13 @@ def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfi
     return env_cfg
 
 
+def learner_keywords(algo: Mapping[str, Any]) -> tuple[str | None, dict[str, Any]]:
+    """``(name, make_learner keywords)`` of a resolved algo config: the config without its
+    ``name`` and without the keys that configure the env (``LEARNER_ENV_KEYS``)."""
+    keywords = {k: v for k, v in algo.items() if k not in LEARNER_ENV_KEYS}
+    return keywords.pop("name", None), keywords
+
+
 def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
     """``algo`` with every ``null`` learning option filled from the profile.
 
@@ -319,9 +326,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     algo = resolve_learning(algo, profile)
     env_cfg = training_env_config(env_cfg, algo)
     run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
-    for key in LEARNER_ENV_KEYS:
-        algo.pop(key, None)
-    name = algo.pop("name", None)
+    name, algo = learner_keywords(algo)
     if name not in ("frl", "maddpg"):
         raise UsageError(f"`algo` must be one of frl, maddpg; got `{name}`")
     for key, where in (("tau", "profile.tau"), ("seed", "seed"), ("device", "device")):

@@ -55,8 +55,12 @@ def _robust_requeue(handler: Callable[..., Any]) -> None:
     handler is a bound method of its ``SignalHandler``, whose ``env`` is that environment.
     Anything else is left as it is.
     """
+    try:
+        from submitit.slurm.slurm import SlurmJobEnvironment
+    except ImportError:  # no submitit (the `cluster` extra): not its handler
+        return
     env = getattr(getattr(handler, "__self__", None), "env", None)
-    if env is None or type(env).__name__ != "SlurmJobEnvironment" or not hasattr(env, "job_id"):
+    if not isinstance(env, SlurmJobEnvironment):
         return
 
     def requeue(countdown: int) -> None:
