@@ -15,7 +15,12 @@ Usage::
 
     python experiments/bench_learner.py [--algo frl maddpg] [--net quick paper]
         [--learning default|quick|quick_prior] [--batch N] [--seconds 10] [--threads 1]
-        [--json] [--breakdown U] [--out results/bench_learner.json]
+        [--json] [--breakdown U] [--reference] [--out results/bench_learner.json]
+
+``--reference`` (FRL, ``--learning default``) also times the plain-PyTorch FRL update of
+``experiments/reference_learner.py`` on the same batch, from the same weights, in the same
+run, interleaved with the learner (``--repeats`` rounds of each, the median kept), and adds
+``reference_updates_per_s`` and ``speedup`` (learner / reference) to the row.
 
 ``--breakdown U`` also times the parts of U updates (loss methods, each optimizer step
 with its backward pass, the soft update; ms per update; nested methods are inside their
@@ -138,6 +143,34 @@ def measure(learner: Any, batch: Any, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
+def reference_for(learner: Any) -> Any:
+    """The plain-PyTorch FRL update (``experiments/reference_learner.py``) from ``learner``'s
+    weights and schedule."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reference_learner",
+                                                  ROOT / "experiments" / "reference_learner.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    fed = learner.federation
+    ref = mod.ReferenceFRL.from_loss(learner.loss, policy_delay=learner.policy_delay,
+                                     federation_every=fed.every if fed is not None else 0,
+                                     federation_weight=fed.weight if fed is not None else 0.5)
+    ref.tau = learner.tau
+    return ref
+
+
+def measure_pair(learner: Any, reference: Any, batch: Any, seconds: float,
+                 repeats: int) -> tuple[float, float]:
+    """Median updates/s of ``learner`` and ``reference``, measured in ``repeats`` interleaved
+    rounds of ``seconds / repeats`` each (so that a change of machine load hits both)."""
+    ours, theirs = [], []
+    for _ in range(repeats):
+        ours.append(measure(learner, batch, seconds / repeats))
+        theirs.append(measure(reference, batch, seconds / repeats))
+    return float(torch.tensor(ours).median()), float(torch.tensor(theirs).median())
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--algo", nargs="+", choices=("frl", "maddpg"), default=["frl", "maddpg"])
@@ -149,23 +182,37 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--json", action="store_true", help="print the result as one JSON line last")
     p.add_argument("--breakdown", type=int, default=0, metavar="U",
                    help="also time the parts of U updates (ms per update)")
+    p.add_argument("--reference", action="store_true",
+                   help="also time the plain-PyTorch FRL reference (FRL, --learning default)")
+    p.add_argument("--repeats", type=int, default=5,
+                   help="interleaved rounds with --reference (median)")
     p.add_argument("--out", default="results/bench_learner.json")
     a = p.parse_args(argv)
     if a.batch is not None and a.batch < 1:
         p.error(f"--batch must be ≥ 1, got {a.batch}")
     if a.threads < 1 or a.seconds <= 0:
         p.error(f"--threads must be ≥ 1 and --seconds > 0, got {a.threads}, {a.seconds}")
+    if a.reference and (a.learning != "default" or a.algo != ["frl"]):
+        p.error("--reference exists for --algo frl --learning default only")
+    if a.repeats < 1:
+        p.error(f"--repeats must be ≥ 1, got {a.repeats}")
     torch.set_num_threads(a.threads)
     rows = []
     for net in a.net:
         for algo in a.algo:
             batch = a.batch or BATCH[net]
             learner, data = make(algo, net, a.learning, batch)
-            rate = measure(learner, data, a.seconds)
-            row = {"net": net, "algo": algo, "learning": a.learning, "batch": batch,
-                   "updates_per_s": rate}
-            print(f"{net:6s} {algo:7s} {a.learning:11s} batch {batch:4d}: {rate:8.2f} updates/s",
-                  flush=True)
+            row = {"net": net, "algo": algo, "learning": a.learning, "batch": batch}
+            if a.reference:
+                rate, ref_rate = measure_pair(learner, reference_for(learner), data, a.seconds,
+                                              a.repeats)
+                row.update(reference_updates_per_s=ref_rate, speedup=rate / ref_rate)
+            else:
+                rate = measure(learner, data, a.seconds)
+            row["updates_per_s"] = rate
+            print(f"{net:6s} {algo:7s} {a.learning:11s} batch {batch:4d}: {rate:8.2f} updates/s"
+                  + (f"  (reference {ref_rate:.2f}/s, ×{rate / ref_rate:.2f})"
+                     if a.reference else ""), flush=True)
             if a.breakdown:  # the same learner, warmed up by the measurement
                 row["ms_per_update"] = breakdown(learner, data, a.breakdown)
                 for part, ms in row["ms_per_update"].items():

@@ -76,7 +76,7 @@ def test_soft_update_moves_targets_by_tau() -> None:
     learner = make_learner("frl", CFG, net=NET, seed=0, tau=tau, policy_delay=2,
                            federation_every=None)
     loss = learner.loss
-    key = ("module", "body", "params", "0", "weight")
+    key = ("module", "body", "layers", "0", "weight")
     b = _batch()
 
     def snap():

@@ -75,7 +75,7 @@ def test_actors_shapes_bounds_and_own_parameters() -> None:
     assert td["bs", "action"].shape == (5, 1, CFG.bs_action_dim)
     assert td["uav", "action"].abs().max() <= 1 and td["bs", "action"].abs().max() <= 1
     # Own parameters per UAV: stacked on a leading agent dim, initialised differently.
-    for leaf in uav_actor.module.body.params.values(True, True):
+    for leaf in uav_actor.module.body.parameters():
         assert leaf.shape[0] == M
         assert not torch.equal(leaf[0], leaf[1])
 

@@ -3,8 +3,9 @@
 Also holds :class:`NetworkConfig`, the hidden sizes of every network, since the
 actors and critics share it.
 
-Every UAV has its **own** parameters: ``MultiAgentMLP(share_params=False)``
-stacks them along a leading agent dim (each leaf ``[M, ...]``), which is what
+Every UAV has its **own** parameters: :class:`~uavmec.models.stacked.StackedMLP`
+(``MultiAgentMLP(share_params=False)``'s maths and initial weights, run as batched
+matrix products) stacks them along a leading agent dim (each leaf ``[M, ...]``), which is what
 federation (:mod:`uavmec.objectives.federation`) mixes. Outputs pass a ``tanh``
 so actions lie in ``[-1, 1]`` as the env's action specs require (SPEC §9).
 """
@@ -18,10 +19,10 @@ from typing import Any, Mapping
 import torch
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
-from torchrl.modules import MultiAgentMLP
 
 from uavmec.env.config import EnvConfig
 from uavmec.env.observations import uav_device_features
+from uavmec.models.stacked import StackedMLP
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU,
@@ -290,9 +291,8 @@ class ActionHead(nn.Module):
         return (prior + res).clamp(-1.0, 1.0)
 
 
-def _mlp_last_layer(mlp: MultiAgentMLP) -> list[torch.Tensor]:
-    names = sorted({int(n.split(".")[1]) for n, _ in mlp.named_parameters()})
-    return [p for n, p in mlp.named_parameters() if int(n.split(".")[1]) == names[-1]]
+def _mlp_last_layer(mlp: StackedMLP) -> list[torch.Tensor]:
+    return mlp.last_layer()
 
 
 def _last_layers(body: nn.Module) -> list[torch.Tensor]:
@@ -303,17 +303,10 @@ def _last_layers(body: nn.Module) -> list[torch.Tensor]:
 
 def _multi_mlp(*, n_in: int, n_out: int, n_agents: int, hidden: tuple[int, ...],
                activation: type[nn.Module], layernorm: bool = False,
-               device: torch.device | str | None) -> MultiAgentMLP:
+               device: torch.device | str | None) -> StackedMLP:
     """``n_agents`` independent MLPs ``[*, n_agents, n_in] -> [*, n_agents, n_out]`` (linear out)."""
-    norm = {}
-    if layernorm:
-        norm = {"norm_class": nn.LayerNorm,
-                "norm_kwargs": [{"normalized_shape": h} for h in hidden]}
-    return MultiAgentMLP(
-        n_agent_inputs=n_in, n_agent_outputs=n_out, n_agents=n_agents,
-        centralized=False, share_params=False, depth=len(hidden), num_cells=list(hidden),
-        activation_class=activation, device=device, **norm,
-    )
+    return StackedMLP(n_agents, n_in, n_out, hidden=hidden, activation_class=activation,
+                      layernorm=layernorm, device=device)
 
 
 def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,

@@ -22,12 +22,13 @@ from __future__ import annotations
 import torch
 from torch import nn
 from tensordict.nn import TensorDictModule
-from torchrl.modules import MLP, MultiAgentMLP
+from torchrl.modules import MLP
 
 from uavmec.env.config import EnvConfig
 from uavmec.models.actors import NetworkConfig
 from uavmec.models.device_critic import DeviceCritic, LocalDeviceCritic
 from uavmec.models.move_features import WithMoveFeatures, global_feature_dim, local_feature_dim
+from uavmec.models.stacked import StackedMLP
 
 GROUPS: tuple[str, str] = ("uav", "bs")
 """Agent groups in joint-action order."""
@@ -52,12 +53,10 @@ def _norm(hidden: tuple[int, ...], layernorm: bool) -> dict:
 
 
 def _multi_mlp(*, n_in: int, n_agents: int, hidden: tuple[int, ...], net: NetworkConfig,
-               device: torch.device | str | None, layernorm: bool = False) -> MultiAgentMLP:
-    return MultiAgentMLP(
-        n_agent_inputs=n_in, n_agent_outputs=1, n_agents=n_agents, centralized=False,
-        share_params=False, depth=len(hidden), num_cells=list(hidden),
-        activation_class=net.activation_class, device=device, **_norm(hidden, layernorm),
-    )
+               device: torch.device | str | None, layernorm: bool = False) -> StackedMLP:
+    """One critic per agent (own parameters, stacked on a leading agent dim), scalar output."""
+    return StackedMLP(n_agents, n_in, 1, hidden=hidden, activation_class=net.activation_class,
+                      layernorm=layernorm, device=device)
 
 
 CRITIC_ARCHS: tuple[str, ...] = ("mlp", "device", "device_select")

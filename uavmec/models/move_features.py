@@ -125,7 +125,7 @@ class WithMoveFeatures(nn.Module):
     """``Q(x, a) = mlp(x, a, φ(x, a))``: wraps a critic MLP with move features ``φ``.
 
     Args:
-        mlp: an ``MLP``/``MultiAgentMLP`` whose input size includes ``φ``'s.
+        mlp: an ``MLP``/``StackedMLP`` whose input size includes ``φ``'s.
         kind: ``"global"`` (x = state, a = joint action) or ``"local"`` (x = a UAV's
             observation, a = its action).
     """

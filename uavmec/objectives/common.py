@@ -179,11 +179,56 @@ class TwoGroupLoss(LossModule):
         return [p for name in self._critic_names
                 for p in getattr(self, f"{name}_params").parameters()]
 
-    def _call(self, name: str, params: TensorDictBase, td: TensorDictBase) -> TensorDictBase:
-        """Run network ``name`` functionally with ``params`` on ``td`` (in place)."""
+    def _call(self, name: str, params: TensorDictBase, *inputs: Tensor) -> Tensor:
+        """Network ``name`` with ``params`` on ``inputs`` (tensors in its ``in_keys`` order).
+
+        Runs the ``TensorDictModule``'s inner module on the tensors directly (no
+        TensorDict is built per call). The module already holds its online parameters
+        (the very tensors of ``<name>_params``, checked once per network), so an online
+        call runs it as it is; other parameters (targets, detached copies) are put in its
+        parameter slots for the call and the online ones put back after. Both are what
+        ``params.to_module(module)`` does, without its per-call traversal of the module
+        tree (``docs/performance.md``, "Learner speed").
+        """
         module = getattr(self, name)
-        with params.to_module(module, preserve_module_state=False):
-            return module(td)
+        keys, slots, holds_online = self._slots(name)
+        if holds_online and params is getattr(self, f"{name}_params"):
+            return module.module(*inputs)
+        leaves = list(params.values(include_nested=True, leaves_only=True))  # in keys' order
+        if len(leaves) != len(slots):
+            raise ValueError(f"{name}: {len(leaves)} parameters given, the network has "
+                             f"{len(slots)}")
+        saved = [sub._parameters[attr] for sub, attr in slots]
+        for (sub, attr), leaf in zip(slots, leaves):
+            sub._parameters[attr] = leaf
+        try:
+            return module.module(*inputs)
+        finally:
+            for (sub, attr), old in zip(slots, saved):
+                sub._parameters[attr] = old
+
+    def _slots(self, name: str) -> tuple[list[tuple[str, ...]], list[tuple[nn.Module, str]], bool]:
+        """``(keys, (submodule, attribute) per key, whether the module holds the online
+        parameters)`` of network ``name``, cached (TorchRL's ``_apply`` erases ``_cache*``)."""
+        cache = self.__dict__.setdefault("_cache_slots", {})
+        if name not in cache:
+            module = getattr(self, name)
+            online = getattr(self, f"{name}_params")
+            keys = [unravel_key(key) for key in online.keys(include_nested=True,
+                                                             leaves_only=True)]
+            slots = []
+            for key in keys:
+                sub = module
+                for part in key[:-1]:
+                    sub = sub._modules[part]
+                if key[-1] not in sub._parameters:
+                    raise KeyError(f"{name}: {key} is not a parameter of the module")
+                slots.append((sub, key[-1]))
+            holds = (online.batch_size == torch.Size([]) and
+                     all(sub._parameters[attr] is online.get(key)
+                         for key, (sub, attr) in zip(keys, slots)))
+            cache[name] = (keys, slots, holds)
+        return cache[name]
 
     # ----------------------------------------------------------- actions
     def _actor_actions(self, tensordict: TensorDictBase, *, nxt: bool,
@@ -198,11 +243,9 @@ class TwoGroupLoss(LossModule):
         for name in ("uav_actor", "bs_actor"):
             module = getattr(self, name)
             params = getattr(self, f"target_{name}_params" if target else f"{name}_params")
-            inputs = {key: tensordict.get(_next(key) if nxt else key).detach()
-                      for key in module.in_keys}
-            first = next(iter(inputs.values()))
-            td = TensorDict(inputs, batch_size=first.shape[:-2])
-            out.append(self._call(name, params, td).get(module.out_keys[0]))
+            inputs = [tensordict.get(_next(key) if nxt else key).detach()
+                      for key in module.in_keys]
+            out.append(self._call(name, params, *inputs))
         return out[0], out[1]
 
     def online_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:

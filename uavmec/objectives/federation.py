@@ -3,7 +3,7 @@
 Every ``E_f`` actor updates the UAV actors are mixed **synchronously**:
 ``θ_m ← Σ_j Ω_mj θ_j`` with ``Ω_mm = w`` and ``Ω_mj = (1 − w)/(M − 1)``, every
 ``θ_j`` read from one snapshot taken before any agent is overwritten. With
-``MultiAgentMLP(share_params=False)`` each parameter leaf is stacked along a
+``StackedMLP`` (:mod:`uavmec.models.stacked`) each parameter leaf is stacked along a
 leading agent dim ``[M, ...]``, so one round is an einsum over that dim per leaf.
 
 Decisions (documented in ``docs/algorithms.md``):

@@ -26,6 +26,7 @@ from torch import Tensor
 
 from uavmec.env.config import EnvConfig
 from uavmec.models import NetworkConfig, make_actors, make_global_critic, make_local_critic
+from uavmec.models.stacked import linear_pairs, plain_mlp_activation, stacked_mlp_forward
 from uavmec.objectives.common import (
     TwoGroupLoss,
     _next,
@@ -128,53 +129,120 @@ class FRLLoss(TwoGroupLoss):
     # ----------------------------------------------------------- critics
     def global_q(self, params: TensorDictBase, state: Tensor, joint: Tensor) -> Tensor:
         """``Q^g(s, a_all)`` for one global critic's ``params``; ``[*, S]``, ``[*, A_all]`` -> ``[*, 1]``."""
-        module = self.global_critic
-        td = TensorDict({module.in_keys[0]: state, module.in_keys[1]: joint},
-                        batch_size=joint.shape[:-1])
-        return self._call("global_critic", params, td).get(module.out_keys[0])
+        return self._call("global_critic", params, state, joint)
+
+    def _plain_global(self) -> torch.nn.Module | None:
+        """The global critic's activation (a module) if it is a plain MLP on ``(s, a_all)``
+        (``critic_arch=mlp`` without LayerNorm or move features), else ``None``; cached."""
+        cache = self.__dict__.setdefault("_cache_plain_global", {})
+        if "act" not in cache:
+            act = plain_mlp_activation(self.global_critic.module)
+            cache["act"] = act() if act is not None else None
+        return cache["act"]
+
+    def global_qs(self, params: TensorDictBase, state: Tensor, joint: Tensor) -> Tensor:
+        """``Q^g_j(s, a_all)`` of every global critic ``j`` in the stacked ``params``:
+        ``[*, S]``, ``[*, A_all]`` -> ``[J, *, 1]``.
+
+        A plain MLP critic runs all J copies as one ``baddbmm`` per layer; any other
+        architecture is called once per critic.
+        """
+        act = self._plain_global()
+        if act is None:
+            return torch.stack([self.global_q(p, state, joint) for p in params.unbind(0)])
+        x = torch.cat([state, joint], dim=-1)
+        layers = linear_pairs(list(params.values(include_nested=True, leaves_only=True)))
+        n_critics = layers[0][0].shape[0]
+        x = x.reshape(1, -1, x.shape[-1]).expand(n_critics, -1, -1)
+        return stacked_mlp_forward(layers, x, act).reshape(n_critics, *joint.shape[:-1], 1)
+
+    def _actor_global_q(self, state: Tensor, batch: tuple[Tensor, Tensor],
+                        policy: tuple[Tensor, Tensor]) -> Tensor | None:
+        """``Q^g_1(s, a_{−i}, μ_i(o_i))`` ``[N, M+1]`` with the first layer computed once.
+
+        Row ``i``'s input differs from the batch's ``x = (s, a)`` only in agent ``i``'s slot,
+        so its first-layer pre-activation is ``W_1 x + b_1 + W_1[:, slot_i]·(μ_i − a_i)``:
+        one product on N rows plus one per agent on its own slot, instead of one on
+        N·(M+1) full rows. Exact algebra (a different summation order only); ``None``
+        when the global critic is not a plain MLP on ``(s, a_all)``.
+        """
+        act = self._plain_global()
+        if act is None:
+            return None
+        (uav_a, bs_a), (uav_pi, bs_pi) = batch, policy
+        leaves = list(self.global_critic_params.detach().values(include_nested=True,
+                                                                leaves_only=True))
+        layers = [(w[:1], b[:1]) for w, b in linear_pairs(leaves)]          # critic 1 only
+        w1, b1 = layers[0][0][0], layers[0][1][0]                           # [H, in], [H]
+        n, m, a_u = uav_a.shape
+        s_dim = state.shape[-1]
+        if w1.shape[1] != s_dim + m * a_u + bs_a.shape[-1]:
+            return None
+        base = torch.addmm(b1, torch.cat([state, flat_joint_action(uav_a, bs_a)], -1), w1.t())
+        w_uav = w1[:, s_dim:s_dim + m * a_u].reshape(-1, m, a_u)           # [H, M, A_U]
+        d_uav = torch.bmm((uav_pi - uav_a).transpose(0, 1),
+                          w_uav.permute(1, 2, 0)).transpose(0, 1)           # [N, M, H]
+        d_bs = (bs_pi - bs_a) @ w1[:, s_dim + m * a_u:].t()                 # [N, 1, H]
+        first = base.unsqueeze(-2) + torch.cat([d_uav, d_bs], dim=-2)       # [N, M+1, H]
+        q = stacked_mlp_forward(layers, None, act, first=first.reshape(1, n * (m + 1), -1))
+        return q.reshape(n, m + 1)
 
     def local_q(self, group: str, params: TensorDictBase, obs: Tensor, action: Tensor) -> Tensor:
         """``Q_i(o_i, a_i)`` for every agent of ``group``: ``[N, n, ·]`` -> ``[N, n, 1]``."""
-        name = f"{group}_local_critic"
-        module = getattr(self, name)
-        td = TensorDict({module.in_keys[0]: obs, module.in_keys[1]: action},
-                        batch_size=obs.shape[:-2])
-        return self._call(name, params, td).get(module.out_keys[0])
+        return self._call(f"{group}_local_critic", params, obs, action)
 
     def smoothing_noise(self, action: Tensor) -> Tensor:
-        """``clip(N(0, σ), ±c)`` shaped like ``action``."""
-        return (torch.randn_like(action) * self.policy_noise).clamp(-self.noise_clip,
-                                                                   self.noise_clip)
+        """``clip(N(0, σ), ±c)`` shaped like ``action``.
 
-    def smoothed_target_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:
-        """``ã' = clip(μ'(o') + clip(N(0, σ), ±c), ±1)`` for both groups (no grad)."""
-        uav_next, bs_next = self.target_policy_actions(tensordict)
+        Drawn contiguous in the logical order of ``action``'s shape (not ``randn_like``,
+        which follows the memory layout), so a seed gives the same noise whatever
+        layout the actor's output has.
+        """
+        noise = torch.randn(action.shape, dtype=action.dtype, device=action.device)
+        return (noise * self.policy_noise).clamp(-self.noise_clip, self.noise_clip)
+
+    def smoothed_target_actions(self, tensordict: TensorDictBase,
+                                next_actions: tuple[Tensor, Tensor] | None = None
+                                ) -> tuple[Tensor, Tensor]:
+        """``ã' = clip(μ'(o') + clip(N(0, σ), ±c), ±1)`` for both groups (no grad).
+
+        ``next_actions``: ``μ'(o')`` if already computed (:meth:`target_policy_actions`).
+        """
+        if next_actions is None:
+            next_actions = self.target_policy_actions(tensordict)
+        uav_next, bs_next = next_actions
         return ((uav_next + self.smoothing_noise(uav_next)).clamp(-1.0, 1.0),
                 (bs_next + self.smoothing_noise(bs_next)).clamp(-1.0, 1.0))
 
-    def global_target(self, tensordict: TensorDictBase) -> Tensor:
+    def global_target(self, tensordict: TensorDictBase,
+                      next_actions: tuple[Tensor, Tensor] | None = None) -> Tensor:
         """``y_g = r_g + γ·(1 − terminated)·min_j Q^g'_j(s', ã')``, ``[N, 1]`` (no grad).
 
         ``r_g`` and ``terminated`` are the BS group's (``("next","bs","reward")``,
-        ``("next","bs","terminated")``).
+        ``("next","bs","terminated")``). ``next_actions``: ``μ'(o')`` if already computed.
         """
         with torch.no_grad():
-            uav_next, bs_next = self.smoothed_target_actions(tensordict)
+            uav_next, bs_next = self.smoothed_target_actions(tensordict, next_actions)
             joint_next = flat_joint_action(uav_next, bs_next)
             next_state = tensordict.get(_next(self.tensor_keys.state))
-            q_next = torch.stack([self.global_q(p, next_state, joint_next)
-                                  for p in self.target_global_critic_params.unbind(0)])
+            q_next = self.global_qs(self.target_global_critic_params, next_state, joint_next)
             q_next = q_next.min(0).values                                 # [N, 1]
             _, terminated = self._reward_terminated(tensordict, "bs")
             reward = self.centred_reward(tensordict, "bs", update=True)
             return td0_target(reward.reshape(q_next.shape), terminated.reshape(q_next.shape),
                               q_next, self.discount(tensordict))
 
-    def local_targets(self, tensordict: TensorDictBase) -> dict[str, Tensor]:
-        """``y_i = r_i + γ·(1 − terminated_i)·Q'_i(o'_i, μ'_i(o'_i))`` per group (no grad)."""
+    def local_targets(self, tensordict: TensorDictBase,
+                      next_actions: tuple[Tensor, Tensor] | None = None) -> dict[str, Tensor]:
+        """``y_i = r_i + γ·(1 − terminated_i)·Q'_i(o'_i, μ'_i(o'_i))`` per group (no grad).
+
+        ``next_actions``: ``μ'(o')`` if already computed (the global target's, unsmoothed).
+        """
         k = self.tensor_keys
         with torch.no_grad():
-            actions = dict(zip(("uav", "bs"), self.target_policy_actions(tensordict)))
+            if next_actions is None:
+                next_actions = self.target_policy_actions(tensordict)
+            actions = dict(zip(("uav", "bs"), next_actions))
             out = {}
             for group in ("uav", "bs"):
                 obs_next = tensordict.get(_next(getattr(k, f"{group}_observation")))
@@ -191,15 +259,16 @@ class FRLLoss(TwoGroupLoss):
         """``loss_critic = loss_global + loss_local_uav + loss_local_bs``.
 
         ``loss_global = Σ_j mean_N (Q^g_j(s, a) − y_g)²``; each local term is
-        ``Σ_i mean_N (Q_i(o_i, a_i) − y_i)²``.
+        ``Σ_i mean_N (Q_i(o_i, a_i) − y_i)²``. The target actions ``μ'(o')`` are computed
+        once and shared by both targets (smoothed for the global one only).
         """
         k = self.tensor_keys
         uav_a, bs_a = self.batch_actions(tensordict)
         joint = flat_joint_action(uav_a, bs_a)
         state = tensordict.get(k.state).detach()
-        y_g = self.global_target(tensordict)
-        q = torch.stack([self.global_q(p, state, joint)
-                         for p in self.global_critic_params.unbind(0)])   # [J, N, 1]
+        next_actions = self.target_policy_actions(tensordict)
+        y_g = self.global_target(tensordict, next_actions)
+        q = self.global_qs(self.global_critic_params, state, joint)        # [J, N, 1]
         out: dict[str, Tensor] = {
             "loss_global": (q - y_g).pow(2).flatten(1).mean(1).sum(),
             "pred_value_global": q.detach().mean(),
@@ -207,7 +276,7 @@ class FRLLoss(TwoGroupLoss):
         }
         total = out["loss_global"]
         if self.use_local_critics:
-            targets = self.local_targets(tensordict)
+            targets = self.local_targets(tensordict, next_actions)
             for group, action in (("uav", uav_a), ("bs", bs_a)):
                 obs = tensordict.get(getattr(k, f"{group}_observation")).detach()
                 q_loc = self.local_q(group, getattr(self, f"{group}_local_critic_params"), obs,
@@ -228,11 +297,14 @@ class FRLLoss(TwoGroupLoss):
         k = self.tensor_keys
         uav_pi, bs_pi = self.online_actions(tensordict)
         uav_a, bs_a = self.batch_actions(tensordict)
-        rows = per_agent_joint_actions(uav_a, bs_a, uav_pi, bs_pi)   # [N, M+1, A_all]
         state = tensordict.get(k.state).detach()
-        state_rows = state.unsqueeze(-2).expand(*rows.shape[:-1], state.shape[-1])
-        q1 = self.global_critic_params.detach()[0]
-        out = {"global": self.global_q(q1, state_rows, rows).squeeze(-1)}
+        q_global = self._actor_global_q(state, (uav_a, bs_a), (uav_pi, bs_pi))
+        if q_global is None:
+            rows = per_agent_joint_actions(uav_a, bs_a, uav_pi, bs_pi)   # [N, M+1, A_all]
+            state_rows = state.unsqueeze(-2).expand(*rows.shape[:-1], state.shape[-1])
+            q1 = self.global_critic_params.detach()[0]
+            q_global = self.global_q(q1, state_rows, rows).squeeze(-1)
+        out = {"global": q_global}
         if self.use_local_critics:
             local = [self.local_q(g, getattr(self, f"{g}_local_critic_params").detach(),
                                   tensordict.get(getattr(k, f"{g}_observation")).detach(), pi)

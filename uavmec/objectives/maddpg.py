@@ -8,7 +8,7 @@ critic ``Q_i(s, a_1..a_N)`` trained on its own reward (UAV ``r_m``, BS ``r_g``):
 * actor: ``Σ_i mean_N −Q_i(s, a_{−i}, μ_i(o_i))``, the other agents' actions taken
   from the batch, critic parameters detached (the critics get no actor gradient).
 
-All M UAV critics are one ``MultiAgentMLP(share_params=False)``: row ``i`` of its
+All M UAV critics are one ``StackedMLP`` (own parameters per agent): row ``i`` of its
 input is agent ``i``'s own ``(s, joint action)``.
 """
 
@@ -98,13 +98,9 @@ class MADDPGLoss(TwoGroupLoss):
         Returns:
             ``[N, n, 1]``.
         """
-        name = f"{group}_critic"
-        module = getattr(self, name)
         n = joint.shape[-2]
         state_rows = state.unsqueeze(-2).expand(*state.shape[:-1], n, state.shape[-1])
-        td = TensorDict({module.in_keys[0]: state_rows, module.in_keys[1]: joint},
-                        batch_size=state.shape[:-1])
-        return self._call(name, params, td).get(module.out_keys[0])
+        return self._call(f"{group}_critic", params, state_rows, joint)
 
     def target_values(self, tensordict: TensorDictBase) -> dict[str, Tensor]:
         """TD(0) targets ``y_i`` per group, ``{"uav": [N,M,1], "bs": [N,1,1]}`` (no grad)."""

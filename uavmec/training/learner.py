@@ -47,6 +47,45 @@ def pre_tanh_penalty(*actions: torch.Tensor) -> torch.Tensor:
     return torch.stack(terms).mean()
 
 
+def adam(params: list[torch.nn.Parameter], *, lr: float) -> torch.optim.Adam:
+    """Adam over ``params``, fused (one kernel for all tensors) where torch has it (CPU, CUDA).
+
+    On a CPU torch's default is the per-tensor loop, which costs ≈ 3× the fused step at the
+    sizes trained here (``docs/performance.md``); the maths is the same.
+    """
+    fused = all(p.device.type in ("cpu", "cuda") and p.dtype.is_floating_point for p in params)
+    return torch.optim.Adam(params, lr=lr, fused=fused or None)
+
+
+class ForeachSoftUpdate(SoftUpdate):
+    """TorchRL's :class:`~torchrl.objectives.SoftUpdate`, with every target moved by one
+    ``torch._foreach_lerp_`` over all leaves (instead of one ``lerp_`` per leaf).
+
+    ``θ' ← θ' + τ·(θ − θ')``, the same update; state dict and ``init_`` are SoftUpdate's.
+    """
+
+    @torch.no_grad()
+    def step(self) -> None:
+        if not self.initialized:
+            raise RuntimeError(f"{type(self).__name__} must be initialized (init_()) before "
+                               f"step()")
+        for name in self._target_names:  # as SoftUpdate: refreshes the loss's target views
+            getattr(self.loss_module, name)
+        sources, targets = [], []
+        for key, source in self._sources.items():
+            target = self._targets.get(f"target_{key}")
+            if isinstance(source, torch.Tensor):
+                pairs = [(source, target)]
+            else:
+                pairs = [(source.get(k), target.get(k)) for k in source.keys(True, True)]
+            for s_leaf, t_leaf in pairs:
+                if t_leaf.requires_grad:
+                    raise RuntimeError("the target parameter is part of a graph.")
+                sources.append(s_leaf.data)
+                targets.append(t_leaf.data)
+        torch._foreach_lerp_(targets, sources, 1 - self.eps)
+
+
 class Learner:
     """Optimizers and update schedule around one loss module.
 
@@ -97,9 +136,9 @@ class Learner:
         self.federation = federation
         self.max_grad_norm = max_grad_norm
         self.tau = float(tau)
-        self.target_updater = SoftUpdate(loss, tau=tau)
-        self.critic_optim = torch.optim.Adam(loss.critic_parameters(), lr=critic_lr)
-        self.actor_optim = torch.optim.Adam(loss.actor_parameters(), lr=actor_lr)
+        self.target_updater = ForeachSoftUpdate(loss, tau=tau)
+        self.critic_optim = adam(loss.critic_parameters(), lr=critic_lr)
+        self.actor_optim = adam(loss.actor_parameters(), lr=actor_lr)
         self.critic_updates = 0
         self.actor_updates = 0
         self.federation_rounds = 0

@@ -1,0 +1,60 @@
+"""``StackedMLP`` against torchrl's ``MultiAgentMLP(share_params=False)``, which it replaces."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from torch import nn
+from torchrl.modules import MultiAgentMLP
+
+from uavmec.models.stacked import StackedMLP
+
+HIDDEN = [16, 8]
+
+
+def _pair(layernorm: bool, n_agents: int = 4, n_in: int = 5, n_out: int = 3):
+    norm = ({"norm_class": nn.LayerNorm,
+             "norm_kwargs": [{"normalized_shape": h} for h in HIDDEN]} if layernorm else {})
+    torch.manual_seed(0)
+    theirs = MultiAgentMLP(n_agent_inputs=n_in, n_agent_outputs=n_out, n_agents=n_agents,
+                           centralized=False, share_params=False, depth=len(HIDDEN),
+                           num_cells=HIDDEN, activation_class=nn.Tanh, **norm)
+    torch.manual_seed(0)
+    ours = StackedMLP(n_agents, n_in, n_out, hidden=HIDDEN, activation_class=nn.Tanh,
+                      layernorm=layernorm)
+    return ours, theirs
+
+
+@pytest.mark.parametrize("layernorm", [False, True])
+def test_same_initial_weights_and_outputs_as_multiagent_mlp(layernorm):
+    ours, theirs = _pair(layernorm)
+    leaves = list(theirs.params.values(True, True))
+    assert [p.shape for p in ours.parameters()] == [p.shape for p in leaves]
+    for p, q in zip(ours.parameters(), leaves):
+        torch.testing.assert_close(p.detach(), q.detach(), rtol=0, atol=0)
+    if layernorm:  # non-trivial affine parameters, so the LayerNorm's affine is checked too
+        with torch.no_grad():
+            for p, q in zip(ours.parameters(), leaves):
+                noise = torch.randn_like(p)
+                p.add_(noise)
+                q.add_(noise)
+    x = torch.randn(7, 2, 4, 5)
+    torch.testing.assert_close(ours(x), theirs(x), rtol=1e-6, atol=1e-6)
+    # two inputs are concatenated first
+    torch.testing.assert_close(ours(x[..., :2], x[..., 2:]), ours(x))
+
+
+def test_each_agent_has_its_own_network():
+    ours, _ = _pair(False)
+    x = torch.randn(6, 4, 5, requires_grad=True)
+    ours(x)[:, 2].sum().backward()
+    assert x.grad[:, 2].abs().sum() > 0
+    assert x.grad[:, [0, 1, 3]].abs().sum() == 0
+    for p in ours.parameters():
+        assert p.grad[2].abs().sum() > 0 and p.grad[[0, 1, 3]].abs().sum() == 0
+
+
+def test_wrong_agent_count_is_refused():
+    ours, _ = _pair(False)
+    with pytest.raises(ValueError, match="shape\\[-2\\]=4"):
+        ours(torch.zeros(3, 5, 5))

@@ -1,0 +1,168 @@
+"""Independent MLPs, one per agent, run as batched matrix products (``torch.baddbmm``).
+
+:class:`StackedMLP` is what the actors and per-agent critics use in place of
+``torchrl.modules.MultiAgentMLP(share_params=False)``: the same maths (agent ``m``'s
+MLP on its own slice ``x[..., m, :]``), the same initial weights (it draws them by
+building the very same ``torchrl.modules.MLP``s, one per agent, in the same order),
+and the same leading agent dim on every parameter (what federation mixes). It runs
+each layer as one ``baddbmm`` over all agents instead of ``torch.vmap`` over a
+functional call, which on a CPU costs more than the products themselves at the
+sizes a 2-core machine trains (``docs/performance.md``, "Learner speed").
+
+Parameters are in ``nn.Linear`` layout, stacked: weight ``[n, out, in]``, bias
+``[n, out]`` (LayerNorm: weight and bias ``[n, h]``).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import torch
+from torch import Tensor, nn
+from torchrl.modules import MLP
+
+
+class StackedLinear(nn.Module):
+    """``n`` affine maps on ``[n, B, in]`` -> ``[n, B, out]`` (weight ``[n, out, in]``)."""
+
+    def __init__(self, weight: Tensor, bias: Tensor) -> None:
+        super().__init__()
+        self.weight = nn.Parameter(weight)
+        self.bias = nn.Parameter(bias)
+
+    def forward(self, x: Tensor) -> Tensor:
+        return torch.baddbmm(self.bias.unsqueeze(-2), x, self.weight.transpose(-1, -2))
+
+
+class StackedLayerNorm(nn.Module):
+    """``n`` LayerNorms over the last dim of ``[n, B, h]``, each with its own affine."""
+
+    def __init__(self, weight: Tensor, bias: Tensor, eps: float) -> None:
+        super().__init__()
+        self.weight = nn.Parameter(weight)
+        self.bias = nn.Parameter(bias)
+        self.eps = float(eps)
+
+    def forward(self, x: Tensor) -> Tensor:
+        y = nn.functional.layer_norm(x, x.shape[-1:], eps=self.eps)
+        return y * self.weight.unsqueeze(-2) + self.bias.unsqueeze(-2)
+
+
+class StackedMLP(nn.Module):
+    """``n_agents`` independent MLPs: ``[*, n_agents, n_in]`` -> ``[*, n_agents, n_out]``.
+
+    Args:
+        n_agents: n, the stacked dim of every parameter.
+        n_in, n_out: input and output sizes of one agent's MLP.
+        hidden: hidden sizes (units per layer); the output layer is linear.
+        activation_class: hidden activation (a module class, e.g. ``nn.ReLU``).
+        layernorm: a LayerNorm after every hidden layer, before the activation
+            (``torchrl.modules.MLP``'s order).
+        device: where the parameters live.
+
+    Several inputs are concatenated on the last dim first (as ``MultiAgentMLP``).
+
+    Examples:
+        >>> net = StackedMLP(3, 4, 2, hidden=(8,), activation_class=nn.ReLU)
+        >>> net(torch.zeros(5, 3, 4)).shape
+        torch.Size([5, 3, 2])
+        >>> [tuple(p.shape) for p in net.parameters()]
+        [(3, 8, 4), (3, 8), (3, 2, 8), (3, 2)]
+    """
+
+    def __init__(self, n_agents: int, n_in: int, n_out: int, *, hidden: Sequence[int],
+                 activation_class: type[nn.Module] = nn.ReLU, layernorm: bool = False,
+                 device: torch.device | str | None = None) -> None:
+        super().__init__()
+        hidden = [int(h) for h in hidden]
+        norm = ({"norm_class": nn.LayerNorm,
+                 "norm_kwargs": [{"normalized_shape": h} for h in hidden]} if layernorm else {})
+        # the same construction (and so the same random draws) as MultiAgentMLP's
+        nets = [MLP(in_features=n_in, out_features=n_out, depth=len(hidden), num_cells=hidden,
+                    activation_class=activation_class, device=device, **norm)
+                for _ in range(n_agents)]
+        layers: list[nn.Module] = []
+        for i, first in enumerate(nets[0]):
+            if isinstance(first, nn.Linear):
+                layers.append(StackedLinear(torch.stack([net[i].weight.detach() for net in nets]),
+                                            torch.stack([net[i].bias.detach() for net in nets])))
+            elif isinstance(first, nn.LayerNorm):
+                layers.append(StackedLayerNorm(
+                    torch.stack([net[i].weight.detach() for net in nets]),
+                    torch.stack([net[i].bias.detach() for net in nets]), first.eps))
+        self.layers = nn.ModuleList(layers)
+        self.activation = activation_class()
+        self.n_agents = n_agents
+        self.n_in = n_in
+        self.n_out = n_out
+
+    def last_layer(self) -> list[nn.Parameter]:
+        """Weight and bias of the output layer (zeroed by a residual policy)."""
+        last = self.layers[-1]
+        return [last.weight, last.bias]
+
+    def forward(self, *inputs: Tensor) -> Tensor:
+        for x in inputs:
+            if x.ndim < 2 or x.shape[-2] != self.n_agents:
+                raise ValueError(f"StackedMLP expected input with shape[-2]={self.n_agents} "
+                                 f"agents, got {tuple(x.shape)}")
+        batch = inputs[0].shape[:-2]
+        # agent-leading and contiguous, in one copy (the concatenation of the agent-leading
+        # views): every product then runs on dense [B, ·] blocks (a strided first product
+        # measured ≈ 20 % slower)
+        parts = [x.reshape(-1, self.n_agents, x.shape[-1]).transpose(0, 1) for x in inputs]
+        x = parts[0].contiguous() if len(parts) == 1 else torch.cat(parts, dim=-1)  # [n, B, in]
+        last = len(self.layers) - 1
+        for i, layer in enumerate(self.layers):
+            x = layer(x)
+            if isinstance(layer, StackedLinear) and i < last:
+                if not (i + 1 <= last and isinstance(self.layers[i + 1], StackedLayerNorm)):
+                    x = self.activation(x)
+            elif isinstance(layer, StackedLayerNorm):
+                x = self.activation(x)
+        return x.transpose(0, 1).reshape(*batch, self.n_agents, x.shape[-1])
+
+
+def plain_mlp_activation(module: nn.Module) -> type[nn.Module] | None:
+    """The hidden activation class if ``module`` is a plain ``torchrl.modules.MLP`` (biased
+    ``nn.Linear`` layers with one activation class between them, nothing else), else ``None``.
+
+    Such a network can be run from its stacked parameters by :func:`stacked_mlp_forward`.
+    """
+    if not isinstance(module, MLP):
+        return None
+    kinds = [type(m) for m in module]
+    linears = [m for m in module if isinstance(m, nn.Linear)]
+    acts = {k for k in kinds if k is not nn.Linear}
+    if (len(acts) != 1 or kinds[0] is not nn.Linear or kinds[-1] is not nn.Linear
+            or any(m.bias is None for m in linears)
+            or kinds != [nn.Linear, *[acts.copy().pop(), nn.Linear] * (len(linears) - 1)]):
+        return None
+    act = acts.pop()
+    return act if act in (nn.ReLU, nn.Tanh, nn.ELU, nn.LeakyReLU) else None
+
+
+def linear_pairs(leaves: Sequence[Tensor]) -> list[tuple[Tensor, Tensor]]:
+    """``[(weight [J, out, in], bias [J, out]), ...]`` from a plain MLP's stacked leaves."""
+    if len(leaves) % 2:
+        raise ValueError(f"expected (weight, bias) pairs, got {len(leaves)} leaves")
+    return list(zip(leaves[0::2], leaves[1::2]))
+
+
+def stacked_mlp_forward(layers: Sequence[tuple[Tensor, Tensor]], x: Tensor,
+                        activation: nn.Module, *, first: Tensor | None = None) -> Tensor:
+    """J copies of a plain MLP at once: ``x [J, B, in]`` -> ``[J, B, out]`` (one ``baddbmm``
+    per layer); ``layers`` from :func:`linear_pairs`.
+
+    ``first``: the first layer's pre-activation ``[J, B, h]`` if already computed (``x`` is
+    then ignored), so that a caller can build it more cheaply (FRL's actor loss).
+    """
+    last = len(layers) - 1
+    for i, (w, b) in enumerate(layers):
+        if i == 0 and first is not None:
+            x = first
+        else:
+            x = torch.baddbmm(b.unsqueeze(-2), x, w.transpose(-1, -2))
+        if i < last:
+            x = activation(x)
+    return x
