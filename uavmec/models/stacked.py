@@ -112,14 +112,16 @@ class StackedMLP(nn.Module):
         # measured ≈ 20 % slower)
         parts = [x.reshape(-1, self.n_agents, x.shape[-1]).transpose(0, 1) for x in inputs]
         x = parts[0].contiguous() if len(parts) == 1 else torch.cat(parts, dim=-1)  # [n, B, in]
-        last = len(self.layers) - 1
-        for i, layer in enumerate(self.layers):
-            x = layer(x)
-            if isinstance(layer, StackedLinear) and i < last:
-                if not (i + 1 <= last and isinstance(self.layers[i + 1], StackedLayerNorm)):
-                    x = self.activation(x)
-            elif isinstance(layer, StackedLayerNorm):
-                x = self.activation(x)
+        # the layers' maths inline (no module call per layer: at the batch sizes trained
+        # here the per-call overhead is a measurable part of the update)
+        layers, act, last = self.layers, self.activation, len(self.layers) - 1
+        for i, layer in enumerate(layers):
+            if isinstance(layer, StackedLinear):
+                x = torch.baddbmm(layer.bias.unsqueeze(-2), x, layer.weight.transpose(-1, -2))
+                if i < last and not isinstance(layers[i + 1], StackedLayerNorm):
+                    x = act(x)
+            else:
+                x = act(layer(x))
         return x.transpose(0, 1).reshape(*batch, self.n_agents, x.shape[-1])
 
 

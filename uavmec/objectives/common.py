@@ -24,6 +24,7 @@ the same pieces:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import torch
@@ -76,14 +77,19 @@ def td0_target(reward: Tensor, terminated: Tensor, next_value: Tensor,
     return reward + gamma * (~terminated.bool()).to(reward.dtype) * next_value
 
 
-def _unsqueeze_to(x: Tensor, ndim: int) -> Tensor:
-    """``[N, 1]`` -> ``[N, 1, ..., 1]`` with ``ndim`` dims (broadcast over agents)."""
+def _unsqueeze_to(x: Tensor | float, ndim: int) -> Tensor | float:
+    """``[N, 1]`` -> ``[N, 1, ..., 1]`` with ``ndim`` dims (broadcast over agents); a float
+    is returned as it is."""
+    if not isinstance(x, Tensor):
+        return x
     while x.ndim < ndim:
         x = x.unsqueeze(-2)
     return x
 
 
+@functools.lru_cache(maxsize=None)
 def _next(key: NestedKey) -> tuple[str, ...]:
+    """``("next", *key)`` (cached: called for every batch entry of every update)."""
     return unravel_key(("next", key))
 
 
@@ -179,8 +185,32 @@ class TwoGroupLoss(LossModule):
         return [p for name in self._critic_names
                 for p in getattr(self, f"{name}_params").parameters()]
 
-    def _call(self, name: str, params: TensorDictBase, *inputs: Tensor) -> Tensor:
-        """Network ``name`` with ``params`` on ``inputs`` (tensors in its ``in_keys`` order).
+    def param_leaves(self, params: TensorDictBase | list[Tensor]) -> list[Tensor]:
+        """The leaves of ``params`` in key order; for the loss's own online and target
+        parameter TensorDicts the list is cached (their tensors are updated in place)."""
+        if isinstance(params, list):
+            return params
+        cache = self.__dict__.setdefault("_cache_leaves", {})
+        hit = cache.get(id(params))
+        if hit is not None and hit[0] is params:
+            return hit[1]
+        leaves = list(params.values(include_nested=True, leaves_only=True))
+        names = [*self._critic_names, "uav_actor", "bs_actor"]
+        own = [getattr(self, f"{n}_params") for n in names]
+        own += [getattr(self, f"target_{n}_params") for n in names
+                if hasattr(self, f"target_{n}_params")]
+        if any(params is p for p in own):
+            cache[id(params)] = (params, leaves)
+        return leaves
+
+    def detached_leaves(self, name: str) -> list[Tensor]:
+        """Network ``name``'s online parameters, detached (for the actor losses: the critics
+        get no actor gradient), as a list for :meth:`_call`."""
+        return [p.detach() for p in self.param_leaves(getattr(self, f"{name}_params"))]
+
+    def _call(self, name: str, params: TensorDictBase | list[Tensor], *inputs: Tensor) -> Tensor:
+        """Network ``name`` with ``params`` (a TensorDict or its leaves in key order, see
+        :meth:`param_leaves`) on ``inputs`` (tensors in its ``in_keys`` order).
 
         Runs the ``TensorDictModule``'s inner module on the tensors directly (no
         TensorDict is built per call). The module already holds its online parameters
@@ -194,7 +224,7 @@ class TwoGroupLoss(LossModule):
         keys, slots, holds_online = self._slots(name)
         if holds_online and params is getattr(self, f"{name}_params"):
             return module.module(*inputs)
-        leaves = list(params.values(include_nested=True, leaves_only=True))  # in keys' order
+        leaves = self.param_leaves(params)
         if len(leaves) != len(slots):
             raise ValueError(f"{name}: {len(leaves)} parameters given, the network has "
                              f"{len(slots)}")
@@ -276,8 +306,11 @@ class TwoGroupLoss(LossModule):
             return torch.ones((n, 1), dtype=ref.dtype, device=ref.device)
         return steps.reshape(n, 1).to(ref.dtype)
 
-    def discount(self, tensordict: TensorDictBase) -> Tensor:
-        """Per-sample bootstrap discount ``γ^k`` ``[N, 1]`` (``k``: :meth:`steps_to_next`)."""
+    def discount(self, tensordict: TensorDictBase) -> Tensor | float:
+        """Per-sample bootstrap discount ``γ^k`` ``[N, 1]`` (``k``: :meth:`steps_to_next`);
+        the float ``γ`` itself for TD(0) batches (no ``"steps_to_next_obs"``: every k = 1)."""
+        if "steps_to_next_obs" not in tensordict.keys():
+            return self.gamma
         return torch.pow(self.gamma, self.steps_to_next(tensordict))
 
     def centred_reward(self, tensordict: TensorDictBase, group: str, *,

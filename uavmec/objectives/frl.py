@@ -127,7 +127,8 @@ class FRLLoss(TwoGroupLoss):
         return self.num_global_critics == 2
 
     # ----------------------------------------------------------- critics
-    def global_q(self, params: TensorDictBase, state: Tensor, joint: Tensor) -> Tensor:
+    def global_q(self, params: TensorDictBase | list[Tensor], state: Tensor,
+                 joint: Tensor) -> Tensor:
         """``Q^g(s, a_all)`` for one global critic's ``params``; ``[*, S]``, ``[*, A_all]`` -> ``[*, 1]``."""
         return self._call("global_critic", params, state, joint)
 
@@ -151,7 +152,7 @@ class FRLLoss(TwoGroupLoss):
         if act is None:
             return torch.stack([self.global_q(p, state, joint) for p in params.unbind(0)])
         x = torch.cat([state, joint], dim=-1)
-        layers = linear_pairs(list(params.values(include_nested=True, leaves_only=True)))
+        layers = linear_pairs(self.param_leaves(params))
         n_critics = layers[0][0].shape[0]
         x = x.reshape(1, -1, x.shape[-1]).expand(n_critics, -1, -1)
         return stacked_mlp_forward(layers, x, act).reshape(n_critics, *joint.shape[:-1], 1)
@@ -170,8 +171,7 @@ class FRLLoss(TwoGroupLoss):
         if act is None:
             return None
         (uav_a, bs_a), (uav_pi, bs_pi) = batch, policy
-        leaves = list(self.global_critic_params.detach().values(include_nested=True,
-                                                                leaves_only=True))
+        leaves = self.detached_leaves("global_critic")
         layers = [(w[:1], b[:1]) for w, b in linear_pairs(leaves)]          # critic 1 only
         w1, b1 = layers[0][0][0], layers[0][1][0]                           # [H, in], [H]
         n, m, a_u = uav_a.shape
@@ -187,7 +187,8 @@ class FRLLoss(TwoGroupLoss):
         q = stacked_mlp_forward(layers, None, act, first=first.reshape(1, n * (m + 1), -1))
         return q.reshape(n, m + 1)
 
-    def local_q(self, group: str, params: TensorDictBase, obs: Tensor, action: Tensor) -> Tensor:
+    def local_q(self, group: str, params: TensorDictBase | list[Tensor], obs: Tensor,
+                action: Tensor) -> Tensor:
         """``Q_i(o_i, a_i)`` for every agent of ``group``: ``[N, n, ·]`` -> ``[N, n, 1]``."""
         return self._call(f"{group}_local_critic", params, obs, action)
 
@@ -306,7 +307,7 @@ class FRLLoss(TwoGroupLoss):
             q_global = self.global_q(q1, state_rows, rows).squeeze(-1)
         out = {"global": q_global}
         if self.use_local_critics:
-            local = [self.local_q(g, getattr(self, f"{g}_local_critic_params").detach(),
+            local = [self.local_q(g, self.detached_leaves(f"{g}_local_critic"),
                                   tensordict.get(getattr(k, f"{g}_observation")).detach(), pi)
                      for g, pi in (("uav", uav_pi), ("bs", bs_pi))]
             out["local"] = torch.cat(local, dim=-2).squeeze(-1)

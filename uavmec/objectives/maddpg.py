@@ -85,7 +85,7 @@ class MADDPGLoss(TwoGroupLoss):
                    gamma=gamma, reward_centering=reward_centering)
 
     # ----------------------------------------------------------- critics
-    def central_q(self, group: str, params: TensorDictBase, state: Tensor,
+    def central_q(self, group: str, params: TensorDictBase | list[Tensor], state: Tensor,
                   joint: Tensor) -> Tensor:
         """``Q_i(s, joint_i)`` for every agent ``i`` of ``group``.
 
@@ -146,8 +146,9 @@ class MADDPGLoss(TwoGroupLoss):
         m = uav_a.shape[-2]
         state = tensordict.get(self.tensor_keys.state).detach()
         return {
-            "uav": self.central_q("uav", self.uav_critic_params.detach(), state, rows[..., :m, :]),
-            "bs": self.central_q("bs", self.bs_critic_params.detach(), state, rows[..., m:, :]),
+            "uav": self.central_q("uav", self.detached_leaves("uav_critic"), state,
+                                  rows[..., :m, :]),
+            "bs": self.central_q("bs", self.detached_leaves("bs_critic"), state, rows[..., m:, :]),
         }
 
     def actor_loss(self, tensordict: TensorDictBase) -> TensorDict:
