@@ -108,21 +108,25 @@ class StackedMLP(nn.Module):
                                  f"agents, got {tuple(x.shape)}")
         batch = inputs[0].shape[:-2]
         # agent-leading and contiguous, in one copy (the concatenation of the agent-leading
-        # views): every product then runs on dense [B, ·] blocks (a strided first product
+        # views): every product then runs on dense blocks (a strided first product
         # measured ≈ 20 % slower)
         parts = [x.reshape(-1, self.n_agents, x.shape[-1]).transpose(0, 1) for x in inputs]
         x = parts[0].contiguous() if len(parts) == 1 else torch.cat(parts, dim=-1)  # [n, B, in]
-        # the layers' maths inline (no module call per layer: at the batch sizes trained
-        # here the per-call overhead is a measurable part of the update)
+        # Feature-major products h ← W·h + b on h [n, features, B]: the weight enters as
+        # stored ([n, out, in]), so its gradient comes out contiguous. (x·Wᵀ would give the
+        # gradient of a transposed view, which autograd copies into the contiguous
+        # parameter layout: measured 2× the whole backward at the paper's sizes.) The
+        # layers' maths is inline: no module call per layer.
+        h = x.transpose(-1, -2)                                             # [n, in, B]
         layers, act, last = self.layers, self.activation, len(self.layers) - 1
         for i, layer in enumerate(layers):
             if isinstance(layer, StackedLinear):
-                x = torch.baddbmm(layer.bias.unsqueeze(-2), x, layer.weight.transpose(-1, -2))
+                h = torch.baddbmm(layer.bias.unsqueeze(-1), layer.weight, h)
                 if i < last and not isinstance(layers[i + 1], StackedLayerNorm):
-                    x = act(x)
+                    h = act(h)
             else:
-                x = act(layer(x))
-        return x.transpose(0, 1).reshape(*batch, self.n_agents, x.shape[-1])
+                h = act(layer(h.transpose(-1, -2))).transpose(-1, -2)
+        return h.permute(2, 0, 1).reshape(*batch, self.n_agents, h.shape[-2])
 
 
 def plain_mlp_activation(module: nn.Module) -> type[nn.Module] | None:
@@ -160,11 +164,10 @@ def stacked_mlp_forward(layers: Sequence[tuple[Tensor, Tensor]], x: Tensor,
     then ignored), so that a caller can build it more cheaply (FRL's actor loss).
     """
     last = len(layers) - 1
+    h = x.transpose(-1, -2) if first is None else first.transpose(-1, -2)    # [J, in, B]
     for i, (w, b) in enumerate(layers):
-        if i == 0 and first is not None:
-            x = first
-        else:
-            x = torch.baddbmm(b.unsqueeze(-2), x, w.transpose(-1, -2))
+        if i > 0 or first is None:  # feature-major, as StackedMLP.forward (contiguous grads)
+            h = torch.baddbmm(b.unsqueeze(-1), w, h)
         if i < last:
-            x = activation(x)
-    return x
+            h = activation(h)
+    return h.transpose(-1, -2)
