@@ -44,3 +44,28 @@ def test_bad_values_are_refused(capsys):
     with pytest.raises(SystemExit):
         _bench().main(["--batch", "0"])
     assert "--batch" in capsys.readouterr().err
+
+
+def test_reference_row_and_refusal(tmp_path, capsys):
+    threads = torch.get_num_threads()
+    try:
+        _bench().main(["--algo", "frl", "--net", "quick", "--batch", "8", "--seconds", "0.02",
+                       "--reference", "--repeats", "2", "--json", "--out", ""])
+    finally:
+        torch.set_num_threads(threads)
+    (row,) = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["rows"]
+    assert row["reference_updates_per_s"] > 0
+    assert row["speedup"] == pytest.approx(row["updates_per_s"] / row["reference_updates_per_s"])
+    with pytest.raises(SystemExit):
+        _bench().main(["--reference", "--learning", "quick", "--algo", "frl"])
+    assert "--reference" in capsys.readouterr().err
+
+
+def test_reference_starts_from_the_learners_weights_and_schedule():
+    bench = _bench()
+    learner, batch = bench.make("frl", "quick", "default", 8)
+    ref = bench.reference_for(learner)
+    assert (ref.policy_delay, ref.federation_every, ref.tau) == (2, 10, learner.tau)
+    w = learner.loss.uav_actor_params.get(("module", "body", "layers", "0", "weight"))
+    torch.testing.assert_close(ref.nets["uav_actor"][0][0], w.detach().transpose(1, 2))
+    assert ref.nets["uav_actor"][0][0].data_ptr() != w.data_ptr()    # its own copy
