@@ -58,3 +58,26 @@ def test_wrong_agent_count_is_refused():
     ours, _ = _pair(False)
     with pytest.raises(ValueError, match="shape\\[-2\\]=4"):
         ours(torch.zeros(3, 5, 5))
+
+
+def test_plain_mlp_detection_and_stacked_forward():
+    from torchrl.modules import MLP
+
+    from uavmec.models.stacked import (StackedLinear, linear_pairs, plain_mlp_activation,
+                                       stacked_mlp_forward)
+
+    mlps = [MLP(in_features=4, out_features=2, depth=2, num_cells=[8, 6],
+                activation_class=nn.ReLU) for _ in range(2)]
+    assert plain_mlp_activation(mlps[0]) is nn.ReLU
+    ln = MLP(in_features=4, out_features=2, depth=1, num_cells=[8], norm_class=nn.LayerNorm,
+             norm_kwargs=[{"normalized_shape": 8}])
+    assert plain_mlp_activation(ln) is None and plain_mlp_activation(nn.Linear(4, 2)) is None
+    leaves = [torch.stack([dict(m.named_parameters())[k] for m in mlps]).detach()
+              for k in dict(mlps[0].named_parameters())]
+    x = torch.randn(5, 4)
+    out = stacked_mlp_forward(linear_pairs(leaves), x.expand(2, 5, 4), nn.ReLU())
+    for j, m in enumerate(mlps):
+        torch.testing.assert_close(out[j], m(x))
+    lin = StackedLinear(torch.randn(3, 5, 4), torch.randn(3, 5))
+    xs = torch.randn(3, 7, 4)
+    torch.testing.assert_close(lin(xs), xs @ lin.weight.transpose(1, 2) + lin.bias[:, None])

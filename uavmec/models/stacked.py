@@ -23,7 +23,11 @@ from torchrl.modules import MLP
 
 
 class StackedLinear(nn.Module):
-    """``n`` affine maps on ``[n, B, in]`` -> ``[n, B, out]`` (weight ``[n, out, in]``)."""
+    """``n`` affine maps on ``[n, B, in]`` -> ``[n, B, out]`` (weight ``[n, out, in]``).
+
+    Computed feature-major, ``(W·xᵀ + b)ᵀ``, so that the weight's gradient comes out in
+    its own layout (see :meth:`StackedMLP.forward`).
+    """
 
     def __init__(self, weight: Tensor, bias: Tensor) -> None:
         super().__init__()
@@ -31,7 +35,8 @@ class StackedLinear(nn.Module):
         self.bias = nn.Parameter(bias)
 
     def forward(self, x: Tensor) -> Tensor:
-        return torch.baddbmm(self.bias.unsqueeze(-2), x, self.weight.transpose(-1, -2))
+        return torch.baddbmm(self.bias.unsqueeze(-1), self.weight,
+                             x.transpose(-1, -2)).transpose(-1, -2)
 
 
 class StackedLayerNorm(nn.Module):
@@ -138,14 +143,15 @@ def plain_mlp_activation(module: nn.Module) -> type[nn.Module] | None:
     if not isinstance(module, MLP):
         return None
     kinds = [type(m) for m in module]
-    linears = [m for m in module if isinstance(m, nn.Linear)]
-    acts = {k for k in kinds if k is not nn.Linear}
-    if (len(acts) != 1 or kinds[0] is not nn.Linear or kinds[-1] is not nn.Linear
-            or any(m.bias is None for m in linears)
-            or kinds != [nn.Linear, *[acts.copy().pop(), nn.Linear] * (len(linears) - 1)]):
+    if len(kinds) < 3 or kinds[0] is not nn.Linear:
         return None
-    act = acts.pop()
-    return act if act in (nn.ReLU, nn.Tanh, nn.ELU, nn.LeakyReLU) else None
+    act = kinds[1]
+    n_linear = (len(kinds) + 1) // 2
+    if (act not in (nn.ReLU, nn.Tanh, nn.ELU, nn.LeakyReLU)
+            or kinds != [nn.Linear, *[act, nn.Linear] * (n_linear - 1)]
+            or any(m.bias is None for m in module if isinstance(m, nn.Linear))):
+        return None
+    return act
 
 
 def linear_pairs(leaves: Sequence[Tensor]) -> list[tuple[Tensor, Tensor]]:
