@@ -148,3 +148,25 @@ def test_updates_change_only_what_they_should() -> None:
     after = learner.loss.state_dict()
     assert all(not torch.equal(before[k], after[k]) for k in before
                if not k.startswith("reward_mean"))   # d = 1: every network moves
+
+
+def test_checkpoints_of_multiagentmlp_networks_still_load() -> None:
+    """A learner state written with torchrl's MultiAgentMLP names (``….params.<i>.…``, i the
+    layer's index among the MLP's modules, activations included) loads into StackedMLP."""
+    from uavmec.training.learner import migrate_multiagent_keys
+
+    learner = make_learner("frl", CFG, net=NET, seed=0, critic_layernorm=True)
+    state = learner.state_dict()
+    new_keys = list(state["loss"])
+    # write it as the old networks named it: layers 0, 1, 2, … -> the MLP's module indices
+    import re
+    old_loss = {}
+    for key, value in state["loss"].items():
+        m = re.match(r"^(.*)\.layers\.(\d+)\.(weight|bias)$", key)
+        old_loss[f"{m.group(1)}.params.{3 * int(m.group(2))}.{m.group(3)}" if m else key] = value
+    assert any(".params.3." in k for k in old_loss) and old_loss.keys() != set(new_keys)
+    assert list(migrate_multiagent_keys(old_loss)) == new_keys
+    fresh = make_learner("frl", CFG, net=NET, seed=1, critic_layernorm=True)
+    fresh.load_state_dict({**state, "loss": old_loss})
+    for a, b in zip(fresh.loss.state_dict().values(), state["loss"].values()):
+        assert torch.equal(a, b)

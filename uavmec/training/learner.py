@@ -20,6 +20,7 @@ counters, so a run can be checkpointed and resumed exactly.
 
 from __future__ import annotations
 
+import re
 from typing import Any, Mapping
 
 import torch
@@ -226,8 +227,13 @@ class Learner:
                 "target_updater": self.target_updater.state_dict(), "counters": self.counters()}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        """Restore :meth:`state_dict` in place (optimizers keep their parameter references)."""
-        self.loss.load_state_dict(state["loss"])
+        """Restore :meth:`state_dict` in place (optimizers keep their parameter references).
+
+        Checkpoints written before the networks became :class:`~uavmec.models.stacked.StackedMLP`
+        (``MultiAgentMLP`` names ``….params.<i>.weight``) are renamed on the way in
+        (:func:`migrate_multiagent_keys`): the same tensors, in the same order.
+        """
+        self.loss.load_state_dict(migrate_multiagent_keys(state["loss"]))
         self.critic_optim.load_state_dict(state["critic_optim"])
         self.actor_optim.load_state_dict(state["actor_optim"])
         self.target_updater.load_state_dict(state["target_updater"])
@@ -235,6 +241,35 @@ class Learner:
         self.critic_updates = int(counters["critic_updates"])
         self.actor_updates = int(counters["actor_updates"])
         self.federation_rounds = int(counters["federation_rounds"])
+
+
+def migrate_multiagent_keys(state: Mapping[str, Any]) -> dict[str, Any]:
+    """Rename ``torchrl`` ``MultiAgentMLP`` parameter keys to :class:`StackedMLP`'s.
+
+    ``MultiAgentMLP`` stores agent-stacked parameters as ``<prefix>.params.<i>.<leaf>``, ``i``
+    the index of the layer in its ``torchrl`` MLP (activations included: 0, 2, 4, … or, with
+    LayerNorm, 0, 1, 3, 4, …); ``StackedMLP`` as ``<prefix>.layers.<j>.<leaf>``, ``j`` the
+    rank of ``i`` among the parametrised layers. Values (``[n, out, in]`` weights, ``[n, out]``
+    biases) are the same. Other keys pass unchanged.
+    """
+    pattern = re.compile(r"^(.*)\.params\.(\d+)\.(weight|bias)$")
+    indices: dict[str, set[int]] = {}
+    for key in state:
+        match = pattern.match(key)
+        if match:
+            indices.setdefault(match.group(1), set()).add(int(match.group(2)))
+    if not indices:
+        return dict(state)
+    rank = {prefix: {i: j for j, i in enumerate(sorted(found))}
+            for prefix, found in indices.items()}
+    out = {}
+    for key, value in state.items():
+        match = pattern.match(key)
+        if match:
+            prefix, i, leaf = match.group(1), int(match.group(2)), match.group(3)
+            key = f"{prefix}.layers.{rank[prefix][i]}.{leaf}"
+        out[key] = value
+    return out
 
 
 _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
