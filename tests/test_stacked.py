@@ -81,3 +81,27 @@ def test_plain_mlp_detection_and_stacked_forward():
     lin = StackedLinear(torch.randn(3, 5, 4), torch.randn(3, 5))
     xs = torch.randn(3, 7, 4)
     torch.testing.assert_close(lin(xs), xs @ lin.weight.transpose(1, 2) + lin.bias[:, None])
+
+
+def test_per_agent_linear_is_the_per_agent_affine_map():
+    from uavmec.models.actors import PerAgentLinear
+
+    torch.manual_seed(0)
+    lin = PerAgentLinear(3, 4, 5)
+    with torch.no_grad():
+        lin.bias.normal_()
+    x = torch.randn(2, 6, 3, 7, 4, requires_grad=True)     # [*, M, K, n_in]
+    y = lin(x)
+    expected = torch.einsum("...mkf,mfh->...mkh", x, lin.weight) + lin.bias
+    assert y.shape == (2, 6, 3, 7, 5)
+    torch.testing.assert_close(y, expected, rtol=1e-5, atol=1e-6)
+    g = torch.randn_like(y)
+    grads = torch.autograd.grad(y, (x, lin.weight, lin.bias), g)
+    grads_ref = torch.autograd.grad(expected, (x, lin.weight, lin.bias), g)
+    for a, b in zip(grads, grads_ref):
+        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-5)
+    # agent m's output depends on agent m's slice only
+    x2 = x.detach().clone()
+    x2[..., 1, :, :] += 1.0
+    diff = (lin(x2) - y).abs().sum((0, 1, 3, 4))
+    assert diff[1] > 0 and diff[0] == 0 and diff[2] == 0

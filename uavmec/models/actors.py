@@ -139,7 +139,15 @@ class PerAgentLinear(nn.Module):
                                  .uniform_(-bound, bound))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.einsum("...mkf,mfh->...mkh", x, self.weight) + self.bias
+        # agent-leading [M, B·K, n_in] and one baddbmm (the weight as stored, so its gradient
+        # comes out contiguous); the output is an agent-leading view that the next layer's
+        # movedim turns back without a copy. ≈ 20 % faster than the einsum
+        # "...mkf,mfh->...mkh" for the device critic's chain (docs/performance.md).
+        m, k = self.weight.shape[0], x.shape[-2]
+        lead = x.shape[:-3]
+        h = x.movedim(-3, 0).reshape(m, -1, x.shape[-1])
+        out = torch.baddbmm(self.bias, h, self.weight)
+        return out.reshape(m, *lead, k, out.shape[-1]).movedim(0, -3)
 
 
 class SharedScoreUavNet(nn.Module):
