@@ -190,18 +190,18 @@ class TwoGroupLoss(LossModule):
         parameter TensorDicts the list is cached (their tensors are updated in place)."""
         if isinstance(params, list):
             return params
-        cache = self.__dict__.setdefault("_cache_leaves", {})
+        cache = self.__dict__.get("_cache_leaves")
+        if cache is None:  # built once: the loss's own parameter TensorDicts, keyed by id
+            names = [*self._critic_names, "uav_actor", "bs_actor"]
+            own = [getattr(self, f"{prefix}{n}_params") for n in names
+                   for prefix in ("", "target_") if hasattr(self, f"{prefix}{n}_params")]
+            cache = {id(p): (p, list(p.values(include_nested=True, leaves_only=True)))
+                     for p in own}
+            self.__dict__["_cache_leaves"] = cache
         hit = cache.get(id(params))
         if hit is not None and hit[0] is params:
             return hit[1]
-        leaves = list(params.values(include_nested=True, leaves_only=True))
-        names = [*self._critic_names, "uav_actor", "bs_actor"]
-        own = [getattr(self, f"{n}_params") for n in names]
-        own += [getattr(self, f"target_{n}_params") for n in names
-                if hasattr(self, f"target_{n}_params")]
-        if any(params is p for p in own):
-            cache[id(params)] = (params, leaves)
-        return leaves
+        return list(params.values(include_nested=True, leaves_only=True))
 
     def detached_leaves(self, name: str) -> list[Tensor]:
         """Network ``name``'s online parameters, detached (for the actor losses: the critics
