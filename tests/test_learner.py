@@ -102,6 +102,30 @@ def test_soft_update_moves_targets_by_tau() -> None:
     torch.testing.assert_close(theta_t, 0.75 * mid["uav_actor"][1].get(key) + 0.25 * theta)
 
 
+def test_soft_update_after_load_and_dtype_change() -> None:
+    """The updater lists the loss's leaves once (``ForeachSoftUpdate._pairs``); the list must
+    still be the loss's tensors after ``load_state_dict`` and after ``loss.to(dtype)``."""
+    tau = 0.5
+    learner = make_learner("frl", CFG, net=NET, seed=0, tau=tau, federation_every=None)
+    learner.target_updater.step()           # builds the cached lists
+    other = make_learner("frl", CFG, net=NET, seed=1, tau=tau, federation_every=None)
+    for _ in range(2):                      # online and target weights now differ
+        other.update(_batch())
+    learner.load_state_dict(other.state_dict())
+    learner.loss.to(torch.float64)
+    loss = learner.loss
+    names = ("uav_actor", "bs_actor", *loss.critic_names)
+    before = {n: getattr(loss, f"target_{n}_params").detach().clone() for n in names}
+    learner.target_updater.step()
+    for name in names:
+        online = getattr(loss, f"{name}_params").detach()
+        target = getattr(loss, f"target_{name}_params")
+        assert all(v.dtype == torch.float64 for v in target.values(True, True)), name
+        expected = (1 - tau) * before[name] + tau * online
+        assert _max_abs(target - expected) < 1e-12, name
+        assert _max_abs(target - before[name]) > 0, name
+
+
 @pytest.mark.parametrize("algo", ALGOS)
 def test_state_dict_round_trip(algo: str) -> None:
     hyper = {"policy_noise": 0.0, "federation_every": 2} if algo == "frl" else {}

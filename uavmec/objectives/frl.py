@@ -172,8 +172,8 @@ class FRLLoss(TwoGroupLoss):
             return None
         (uav_a, bs_a), (uav_pi, bs_pi) = batch, policy
         leaves = self.detached_leaves("global_critic")
-        layers = [(w[:1], b[:1]) for w, b in linear_pairs(leaves)]          # critic 1 only
-        w1, b1 = layers[0][0][0], layers[0][1][0]                           # [H, in], [H]
+        layers = [(w[0], b[0]) for w, b in linear_pairs(leaves)]           # critic 1 only
+        w1, b1 = layers[0]                                                  # [H, in], [H]
         n, m, a_u = uav_a.shape
         s_dim = state.shape[-1]
         if w1.shape[1] != s_dim + m * a_u + bs_a.shape[-1]:
@@ -182,10 +182,15 @@ class FRLLoss(TwoGroupLoss):
         w_uav = w1[:, s_dim:s_dim + m * a_u].reshape(-1, m, a_u)           # [H, M, A_U]
         d_uav = torch.bmm((uav_pi - uav_a).transpose(0, 1),
                           w_uav.permute(1, 2, 0)).transpose(0, 1)           # [N, M, H]
-        d_bs = (bs_pi - bs_a) @ w1[:, s_dim + m * a_u:].t()                 # [N, 1, H]
-        first = base.unsqueeze(-2) + torch.cat([d_uav, d_bs], dim=-2)       # [N, M+1, H]
-        q = stacked_mlp_forward(layers, None, act, first=first.reshape(1, n * (m + 1), -1))
-        return q.reshape(n, m + 1)
+        d_bs = torch.mm((bs_pi - bs_a).reshape(n, -1), w1[:, s_dim + m * a_u:].t())  # [N, H]
+        h = (base.unsqueeze(-2) + torch.cat([d_uav, d_bs.unsqueeze(-2)], dim=-2)
+             ).reshape(n * (m + 1), -1)                                     # [N·(M+1), H]
+        # Row-major products h·Wᵀ on the contiguous rows: the critic is detached here (no
+        # weight gradient to keep contiguous), and the rows' layout then holds through the
+        # activations and their backward.
+        for w, b in layers[1:]:
+            h = torch.addmm(b, act(h), w.t())
+        return h.reshape(n, m + 1)
 
     def local_q(self, group: str, params: TensorDictBase | list[Tensor], obs: Tensor,
                 action: Tensor) -> Tensor:

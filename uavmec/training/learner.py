@@ -70,21 +70,34 @@ class ForeachSoftUpdate(SoftUpdate):
         if not self.initialized:
             raise RuntimeError(f"{type(self).__name__} must be initialized (init_()) before "
                                f"step()")
-        for name in self._target_names:  # as SoftUpdate: refreshes the loss's target views
-            getattr(self.loss_module, name)
-        sources, targets = [], []
-        for key, source in self._sources.items():
-            target = self._targets.get(f"target_{key}")
-            if isinstance(source, torch.Tensor):
-                pairs = [(source, target)]
-            else:
-                pairs = [(source.get(k), target.get(k)) for k in source.keys(True, True)]
-            for s_leaf, t_leaf in pairs:
-                if t_leaf.requires_grad:
-                    raise RuntimeError("the target parameter is part of a graph.")
-                sources.append(s_leaf.data)
-                targets.append(t_leaf.data)
+        targets, sources = self._pairs()
         torch._foreach_lerp_(targets, sources, 1 - self.eps)
+
+    def _pairs(self) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+        """``(target leaves, source leaves)`` in one order, listed once and cached.
+
+        The leaves are the loss's own parameter and buffer objects, updated in place by the
+        optimizers, :meth:`step`, federation and ``load_state_dict``, and kept as objects by
+        ``module.to(...)`` (which swaps their ``.data``), so the lists stay valid.
+        """
+        pairs = self.__dict__.get("_leaf_pairs")
+        if pairs is None:
+            for name in self._target_names:  # as SoftUpdate: refreshes the loss's target views
+                getattr(self.loss_module, name)
+            sources, targets = [], []
+            for key, source in self._sources.items():
+                target = self._targets.get(f"target_{key}")
+                if isinstance(source, torch.Tensor):
+                    found = [(source, target)]
+                else:
+                    found = [(source.get(k), target.get(k)) for k in source.keys(True, True)]
+                for s_leaf, t_leaf in found:
+                    if t_leaf.requires_grad:
+                        raise RuntimeError("the target parameter is part of a graph.")
+                    sources.append(s_leaf)
+                    targets.append(t_leaf)
+            pairs = self.__dict__["_leaf_pairs"] = (targets, sources)
+        return pairs
 
 
 class Learner:
