@@ -27,7 +27,9 @@ second, at the size of one B=4096 step's traffic and at 512 MB), so the distance
 of a rate to the bandwidth limit is a number.
 
 Usage: ``python experiments/bench_env.py [--modes eager compile_slot facade facade_compiled]
-[--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 1] [--out results/bench_env.json]``
+[--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 1] [--obs-dtype float32]
+[--out results/bench_env.json]``; ``--obs-dtype float16|bfloat16`` steps the batched modes
+with low-precision observations (``make_env(obs_dtype=...)``).
 """
 
 from __future__ import annotations
@@ -77,14 +79,14 @@ def interface_bytes(env, td_out) -> int:
     return 2 * state + outputs + actions + randomness
 
 
-def _batched_stepper(batch: int, *, mode: str, device: str):
+def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "float32"):
     """``(env, step, warm-up seconds, bytes per step)`` for a batched mode, warmed up."""
     import torch
 
     from uavmec import make_env
 
     env = make_env(batch_size=(batch,), seed=0, device=device,
-                   compile_slot=(mode == "compile_slot"))
+                   compile_slot=(mode == "compile_slot"), obs_dtype=obs_dtype)
     cfg = env.cfg
     gen = torch.Generator(device=device).manual_seed(0)
     td = env.reset()
@@ -112,8 +114,10 @@ def _batched_stepper(batch: int, *, mode: str, device: str):
     return env, step, warmup_s, bytes_step
 
 
-def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repeats: int) -> dict:
-    _, step, warmup_s, bytes_step = _batched_stepper(batch, mode=mode, device=device)
+def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repeats: int,
+                    obs_dtype: str = "float32") -> dict:
+    _, step, warmup_s, bytes_step = _batched_stepper(batch, mode=mode, device=device,
+                                                     obs_dtype=obs_dtype)
     wins = _windows(step, seconds=seconds, repeats=repeats, check_every=1 if batch >= 1024 else 10)
     return {"bytes_per_env_step": bytes_step / batch, "warmup_s": warmup_s,
             **_summary(wins, batch)}
@@ -202,10 +206,11 @@ def single(a: argparse.Namespace) -> dict:
                                   repeats=a.repeats)
     elif a.mode in BATCHED:
         row = measure_batched(a.single, mode=a.mode, device=a.device, seconds=a.seconds,
-                              repeats=a.repeats)
+                              repeats=a.repeats, obs_dtype=a.obs_dtype)
     else:
         row = measure_facade(mode=a.mode, device=a.device, seconds=a.seconds, repeats=a.repeats)
-    return {"mode": a.mode, "batch": a.single, **row, "loadavg_before": load0,
+    return {"mode": a.mode, "batch": a.single, "obs_dtype": a.obs_dtype, **row,
+            "loadavg_before": load0,
             "loadavg_after": os.getloadavg()}
 
 
@@ -223,6 +228,8 @@ def main() -> None:
     p.add_argument("--batches", type=int, nargs="*", default=list(BATCHES))
     p.add_argument("--single", type=int, default=None, help=argparse.SUPPRESS)
     p.add_argument("--mode", default="eager", choices=MODES, help=argparse.SUPPRESS)
+    p.add_argument("--obs-dtype", default="float32", choices=("float32", "float16", "bfloat16"),
+                   help="make_env's obs_dtype for the batched modes (observations and state)")
     p.add_argument("--out", default="results/bench_env.json")
     a = p.parse_args()
     if a.compile:
@@ -238,7 +245,7 @@ def main() -> None:
         for b in batches:
             cmd = [sys.executable, __file__, "--single", str(b), "--mode", mode, "--device",
                    a.device, "--seconds", str(a.seconds), "--repeats", str(a.repeats),
-                   "--threads", str(a.threads)]
+                   "--threads", str(a.threads), "--obs-dtype", a.obs_dtype]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode != 0:
                 print(f"{mode} B={b} failed:\n{res.stderr[-2000:]}", file=sys.stderr, flush=True)

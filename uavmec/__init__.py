@@ -15,7 +15,8 @@ from uavmec.env.config import EnvConfig
 
 
 def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
-             device: str = "cpu", compile_slot: bool = False, **env_overrides: Any):
+             device: str = "cpu", compile_slot: bool = False,
+             obs_dtype: Any = "float32", **env_overrides: Any):
     """Build a :class:`~uavmec.env.two_hop.TwoHopAoIEnv` (SPEC §14).
 
     Args:
@@ -26,6 +27,10 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
             function (same values as eager; the first step compiles, and on CPU
             needs a C compiler). A non-bool raises :class:`~uavmec.env.ConfigError`
             naming ``compile_slot``.
+        obs_dtype: dtype of the observations and the state: ``"float32"`` (default),
+            ``"float16"`` or ``"bfloat16"`` (or the ``torch.dtype``); the dynamics stay
+            float32 (:class:`~uavmec.env.two_hop.TwoHopAoIEnv`). Anything else raises
+            :class:`~uavmec.env.ConfigError` naming ``obs_dtype``.
         **env_overrides: keys of :class:`EnvConfig` (SPEC §14 names).
 
     Examples:
@@ -37,4 +42,4 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
 
     cfg = EnvConfig.from_dict(env_overrides)
     return TwoHopAoIEnv(cfg, batch_size=batch_size, seed=seed, device=device,
-                        compile_slot=compile_slot)
+                        compile_slot=compile_slot, obs_dtype=obs_dtype)

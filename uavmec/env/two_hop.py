@@ -25,6 +25,21 @@ from uavmec.physics import (allocate_subcarriers, bs_cpu_shares, channel_gain, f
                             nearest_uav, sic_interference, split_power, uav_bs_distance)
 
 INFO_KEYS = ("aoi_uav", "aoi_bs", "delivered", "uav_pos", "collisions")
+OBSERVATION_KEYS = ("uav.observation", "bs.observation", "state")
+"""The flat keys (:meth:`TwoHopAoIEnv.step_tensors`) that ``obs_dtype`` applies to."""
+OBS_DTYPES: dict[str, torch.dtype] = {"float32": torch.float32, "float16": torch.float16,
+                                      "bfloat16": torch.bfloat16}
+"""Accepted ``obs_dtype`` values, by name."""
+
+
+def observation_dtype(value: torch.dtype | str) -> torch.dtype:
+    """``value`` as one of :data:`OBS_DTYPES`, or :class:`ConfigError` naming ``obs_dtype``."""
+    if isinstance(value, str) and value.removeprefix("torch.") in OBS_DTYPES:
+        return OBS_DTYPES[value.removeprefix("torch.")]
+    if isinstance(value, torch.dtype) and value in OBS_DTYPES.values():
+        return value
+    raise ConfigError("obs_dtype", f"must be one of {sorted(OBS_DTYPES)} (a name or a "
+                                   f"torch.dtype), got {value!r}")
 
 
 class TwoHopAoIEnv(EnvBase):
@@ -51,6 +66,14 @@ class TwoHopAoIEnv(EnvBase):
             C compiler is needed on CPU). Not named ``compile``: TorchRL's EnvBase
             takes that keyword to compile the whole ``step_and_maybe_reset``,
             TensorDict plumbing included.
+        obs_dtype: floating dtype of the observations and the global state
+            (``("uav", "observation")``, ``("bs", "observation")``, ``"state"``):
+            ``torch.float32`` (default), ``torch.float16`` or ``torch.bfloat16`` (or their
+            names). The dynamics, AoI, rewards and info stay float32; the observations
+            are the float32 ones rounded once, at the output (half the bytes per stored
+            observation; relative error ≤ 2⁻¹¹ for float16, ≤ 2⁻⁸ for bfloat16, every
+            entry being O(1), far below float16's 65504). The project's actors and
+            critics run float32: cast a stored batch back (``.float()``) before a loss.
 
     Examples:
         >>> from uavmec import make_env
@@ -64,12 +87,15 @@ class TwoHopAoIEnv(EnvBase):
 
     def __init__(self, cfg: EnvConfig, *, batch_size: tuple[int, ...] | int | torch.Size = (),
                  seed: int | None = None, device: str | torch.device = "cpu",
-                 validate_actions: bool = True, compile_slot: bool = False) -> None:
+                 validate_actions: bool = True, compile_slot: bool = False,
+                 obs_dtype: torch.dtype | str = torch.float32) -> None:
         if isinstance(batch_size, int):
             batch_size = (batch_size,)
         if not isinstance(compile_slot, bool):
             raise ConfigError("compile_slot", f"must be true or false, got {compile_slot!r}")
+        obs_dtype = observation_dtype(obs_dtype)
         super().__init__(device=device, batch_size=torch.Size(batch_size))
+        self.obs_dtype = obs_dtype
         cfg.validate()
         self.cfg = cfg
         self.validate_actions = validate_actions
@@ -107,10 +133,11 @@ class TwoHopAoIEnv(EnvBase):
             hop2_power_w=unb(m, l_), hop2_bits=unb(m), uav_backlog_cycles=unb(m),
             hop2_backlog_bits=unb(m), bs_backlog_cycles=unb(m), shape=(), device=dev,
         )
+        obs = self.obs_dtype
         self.full_observation_spec_unbatched = Composite(
-            uav=Composite(observation=unb(m, c.uav_obs_dim), shape=(m,), device=dev),
-            bs=Composite(observation=unb(1, c.bs_obs_dim), shape=(1,), device=dev),
-            state=unb(c.state_dim), info=info, shape=(), device=dev,
+            uav=Composite(observation=unb(m, c.uav_obs_dim, dtype=obs), shape=(m,), device=dev),
+            bs=Composite(observation=unb(1, c.bs_obs_dim, dtype=obs), shape=(1,), device=dev),
+            state=unb(c.state_dim, dtype=obs), info=info, shape=(), device=dev,
         )
         self.full_action_spec_unbatched = Composite(
             uav=Composite(action=Bounded(-1.0, 1.0, shape=(m, c.uav_action_dim), dtype=f32,
@@ -459,6 +486,9 @@ class TwoHopAoIEnv(EnvBase):
                     "info.dev_pos": s.dev_xy, "info.stage": s.stage, "info.owner": s.owner,
                     "uav.observation": uav_obs, "bs.observation": bs_obs,
                     "state": global_state(c, s, aoi_uav, aoi_bs, bs_obs)})
+        if self.obs_dtype != self.dtype:  # rounded once, after the state reads bs_obs
+            for key in OBSERVATION_KEYS:
+                out[key] = out[key].to(self.obs_dtype)
         if reward:
             out["uav.reward"], out["bs.reward"] = self.rewards(s, aoi_uav, aoi_bs,
                                                                info["collisions"])
