@@ -31,23 +31,25 @@ Layers = list[tuple[Tensor, Tensor]]
 """An MLP as ``[(W [n, in, out], b [n, 1, out]), ...]`` for ``n`` stacked copies."""
 
 
-def layers_of(params: TensorDictBase) -> Layers:
+def layers_of(params: TensorDictBase, *, input_major: bool) -> Layers:
     """``(W, b)`` pairs, in layer order, from a loss's stacked parameters.
 
-    Every linear layer of the project's networks is a weight ``[n, out, in]`` followed by a
-    bias ``[n, out]`` (``nn.Linear`` layout, stacked on a leading dim ``n``); they are
-    transposed to ``[n, in, out]`` and ``[n, 1, out]`` and cloned (the reference owns
-    its tensors).
+    Every linear layer of the project's networks is a weight followed by a bias ``[n, out]``,
+    stacked on a leading dim ``n``. The weight is ``[n, in, out]`` in a ``StackedMLP``
+    (``input_major``: the actors and the local critics) and ``[n, out, in]`` (``nn.Linear``
+    layout) in the global critics' torchrl MLPs. Returned as ``[n, in, out]`` and
+    ``[n, 1, out]``, cloned (the reference owns its tensors).
     """
     leaves = [leaf.detach() for leaf in params.values(include_nested=True, leaves_only=True)]
     if len(leaves) % 2:
         raise ValueError(f"expected (weight, bias) pairs, got {len(leaves)} leaves")
     out = []
     for w, b in zip(leaves[0::2], leaves[1::2]):
-        if w.ndim != 3 or b.ndim != 2 or w.shape[:2] != b.shape:
+        out_dim = 2 if input_major else 1
+        if w.ndim != 3 or b.ndim != 2 or (w.shape[0], w.shape[out_dim]) != b.shape:
             raise ValueError(f"not a stacked linear layer: {tuple(w.shape)}, {tuple(b.shape)}")
-        out.append((w.transpose(1, 2).clone(memory_format=torch.contiguous_format),
-                    b.unsqueeze(1).clone()))
+        w = w if input_major else w.transpose(1, 2)
+        out.append((w.clone(memory_format=torch.contiguous_format), b.unsqueeze(1).clone()))
     return out
 
 
@@ -107,18 +109,20 @@ class ReferenceFRL:
     @classmethod
     def from_loss(cls, loss, **hyper) -> "ReferenceFRL":
         """Copy the online and target weights of an ``FRLLoss`` (MLP nets, local critics on)."""
-        ref = cls(uav_actor=layers_of(loss.uav_actor_params),
-                  bs_actor=layers_of(loss.bs_actor_params),
-                  global_critics=layers_of(loss.global_critic_params),
-                  uav_local=layers_of(loss.uav_local_critic_params),
-                  bs_local=layers_of(loss.bs_local_critic_params), gamma=loss.gamma,
+        ref = cls(uav_actor=layers_of(loss.uav_actor_params, input_major=True),
+                  bs_actor=layers_of(loss.bs_actor_params, input_major=True),
+                  global_critics=layers_of(loss.global_critic_params, input_major=False),
+                  uav_local=layers_of(loss.uav_local_critic_params, input_major=True),
+                  bs_local=layers_of(loss.bs_local_critic_params, input_major=True),
+                  gamma=loss.gamma,
                   policy_noise=loss.policy_noise, noise_clip=loss.noise_clip, **hyper)
         for name, params in (("uav_actor", loss.target_uav_actor_params),
                              ("bs_actor", loss.target_bs_actor_params),
                              ("global", loss.target_global_critic_params),
                              ("uav_local", loss.target_uav_local_critic_params),
                              ("bs_local", loss.target_bs_local_critic_params)):
-            for (wt, bt), (w, b) in zip(ref.targets[name], layers_of(params)):
+            pairs = layers_of(params, input_major=name != "global")
+            for (wt, bt), (w, b) in zip(ref.targets[name], pairs):
                 wt.copy_(w)
                 bt.copy_(b)
         return ref

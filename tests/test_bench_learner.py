@@ -67,5 +67,7 @@ def test_reference_starts_from_the_learners_weights_and_schedule():
     ref = bench.reference_for(learner)
     assert (ref.policy_delay, ref.federation_every, ref.tau) == (2, 10, learner.tau)
     w = learner.loss.uav_actor_params.get(("module", "body", "layers", "0", "weight"))
-    torch.testing.assert_close(ref.nets["uav_actor"][0][0], w.detach().transpose(1, 2))
+    torch.testing.assert_close(ref.nets["uav_actor"][0][0], w.detach())   # both [n, in, out]
+    g = learner.loss.global_critic_params.get(("module", "0", "weight"))   # nn.Linear layout
+    torch.testing.assert_close(ref.nets["global"][0][0], g.detach().transpose(1, 2))
     assert ref.nets["uav_actor"][0][0].data_ptr() != w.data_ptr()    # its own copy

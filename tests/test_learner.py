@@ -174,23 +174,73 @@ def test_updates_change_only_what_they_should() -> None:
                if not k.startswith("reward_mean"))   # d = 1: every network moves
 
 
+def _old_layout(learner, state):
+    """``state`` as written before ``weight_layout``: stacked weights and their Adam moments
+    ``[n, out, in]``, no marker."""
+    from uavmec.training.learner import stacked_linear_weights
+
+    weights = stacked_linear_weights(learner.loss)
+    old = {k: v for k, v in state.items() if k != "weight_layout"}
+    old["loss"] = {k: v.transpose(-1, -2).contiguous() if k in weights else v
+                   for k, v in state["loss"].items()}
+    for name in ("critic_optim", "actor_optim"):
+        optim = getattr(learner, name)
+        params = [p for g in optim.param_groups for p in g["params"]]
+        old[name] = {**state[name], "state": {
+            i: {k: v.transpose(-1, -2).contiguous()
+                if any(params[i] is w for w in weights.values()) and v.ndim == 3 else v
+                for k, v in entry.items()}
+            for i, entry in state[name]["state"].items()}}
+    return old
+
+
+def test_checkpoints_of_the_out_in_weight_layout_still_load() -> None:
+    """A learner state written with ``[n, out, in]`` stacked weights (before ``weight_layout``)
+    loads transposed: the same networks, targets and Adam moments, and the same next update."""
+    learner = make_learner("frl", CFG, net=NET, seed=0)
+    for _ in range(2):
+        learner.update(_batch())
+    state = copy.deepcopy(learner.state_dict())   # as written to disk (no shared moments)
+    assert state["weight_layout"] == "input-major"
+    old = _old_layout(learner, state)
+    w = "uav_actor_params.module.body.layers.0.weight"
+    assert old["loss"][w].shape == state["loss"][w].shape[:1] + state["loss"][w].shape[:0:-1]
+    fresh = make_learner("frl", CFG, net=NET, seed=1)
+    fresh.load_state_dict(old)
+    for key, value in state["loss"].items():
+        assert torch.equal(fresh.loss.state_dict()[key], value), key
+    torch.manual_seed(5)                    # the same smoothing-noise draw in both
+    logs_a = learner.update(_batch(3))
+    torch.manual_seed(5)
+    logs_b = fresh.update(_batch(3))
+    assert logs_a == logs_b
+    for (k, a), b in zip(learner.loss.state_dict().items(), fresh.loss.state_dict().values()):
+        assert torch.equal(a, b), k
+    # without the transposition the loaded networks would differ (the test can fail)
+    wrong = make_learner("frl", CFG, net=NET, seed=1)
+    with pytest.raises(RuntimeError):
+        wrong.load_state_dict({**old, "weight_layout": "input-major"})
+
+
 def test_checkpoints_of_multiagentmlp_networks_still_load() -> None:
     """A learner state written with torchrl's MultiAgentMLP names (``….params.<i>.…``, i the
-    layer's index among the MLP's modules, activations included) loads into StackedMLP."""
+    layer's index among the MLP's modules, activations included; weights ``[n, out, in]``)
+    loads into StackedMLP."""
     from uavmec.training.learner import migrate_multiagent_keys
 
     learner = make_learner("frl", CFG, net=NET, seed=0, critic_layernorm=True)
     state = learner.state_dict()
+    old = _old_layout(learner, state)
     new_keys = list(state["loss"])
     # write it as the old networks named it: layers 0, 1, 2, … -> the MLP's module indices
     import re
     old_loss = {}
-    for key, value in state["loss"].items():
+    for key, value in old["loss"].items():
         m = re.match(r"^(.*)\.layers\.(\d+)\.(weight|bias)$", key)
         old_loss[f"{m.group(1)}.params.{3 * int(m.group(2))}.{m.group(3)}" if m else key] = value
     assert any(".params.3." in k for k in old_loss) and old_loss.keys() != set(new_keys)
     assert list(migrate_multiagent_keys(old_loss)) == new_keys
     fresh = make_learner("frl", CFG, net=NET, seed=1, critic_layernorm=True)
-    fresh.load_state_dict({**state, "loss": old_loss})
+    fresh.load_state_dict({**old, "loss": old_loss})
     for a, b in zip(fresh.loss.state_dict().values(), state["loss"].values()):
         assert torch.equal(a, b)

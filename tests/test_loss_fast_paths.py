@@ -98,7 +98,8 @@ def test_modules_hold_their_online_parameters(algo, options):
     loss = make_learner(algo, CFG, net=NET, seed=0, **options).loss
     names = [*loss.critic_names, "uav_actor", "bs_actor"]
     for name in names:
-        keys, slots, holds = loss._slots(name)
+        inner, online, slots, holds = loss._slots(name)
+        assert inner is getattr(loss, name).module and online is getattr(loss, f"{name}_params")
         stacked = getattr(loss, f"{name}_params").batch_size != torch.Size([])
         assert holds != stacked, name                       # only twin stacks are swapped
         before = [sub._parameters[attr] for sub, attr in slots]

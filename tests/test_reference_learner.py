@@ -47,12 +47,14 @@ def _leaves(params, grad=False):
     return [leaf.grad if grad else leaf.detach() for leaf in leaves]
 
 
-def _ref_leaves(layers, grad=False):
-    """The reference's ``(W [n,in,out], b [n,1,out])`` back in ``nn.Linear`` layout."""
+def _ref_leaves(layers, grad=False, *, input_major=True):
+    """The reference's ``(W [n,in,out], b [n,1,out])`` in the project's layout: StackedMLP's
+    ``[n, in, out]`` (``input_major``: actors, local critics) or ``nn.Linear``'s ``[n, out, in]``
+    (the global critics)."""
     out = []
     for w, b in layers:
         w, b = (w.grad, b.grad) if grad else (w.detach(), b.detach())
-        out += [w.transpose(1, 2), b.squeeze(1)]
+        out += [w if input_major else w.transpose(1, 2), b.squeeze(1)]
     return out
 
 
@@ -75,7 +77,7 @@ def test_critic_loss_and_gradients_match_the_reference(ref_mod):
     theirs["loss_critic"].backward()
     for name in ("global", "uav_local", "bs_local"):
         _assert_same(_leaves(_param_groups(learner.loss)[name], grad=True),
-                     _ref_leaves(ref.nets[name], grad=True))
+                     _ref_leaves(ref.nets[name], grad=True, input_major=name != "global"))
     # the critic loss gives the actors no gradient in either
     assert all(p.grad is None for p in learner.loss.actor_parameters())
 
@@ -100,7 +102,7 @@ def test_actor_loss_and_gradients_match_the_reference(ref_mod):
     theirs["loss_actor"].backward()
     for name in ("uav_actor", "bs_actor"):
         _assert_same(_leaves(_param_groups(learner.loss)[name], grad=True),
-                     _ref_leaves(ref.nets[name], grad=True))
+                     _ref_leaves(ref.nets[name], grad=True, input_major=name != "global"))
     # both terms reach the actor: the global term alone gives another gradient
     learner.loss.zero_grad()
     learner.loss.actor_loss(batch)["loss_actor_global"].backward()
@@ -134,13 +136,13 @@ def test_updates_follow_the_reference(ref_mod, float64):
     assert (learner.actor_updates, learner.federation_rounds) == (3, 1)
     loss = learner.loss
     for name, params in _param_groups(loss).items():
-        _assert_same(_leaves(params), _ref_leaves(ref.nets[name]))
+        _assert_same(_leaves(params), _ref_leaves(ref.nets[name], input_major=name != "global"))
     targets = {"uav_actor": loss.target_uav_actor_params, "bs_actor": loss.target_bs_actor_params,
                "global": loss.target_global_critic_params,
                "uav_local": loss.target_uav_local_critic_params,
                "bs_local": loss.target_bs_local_critic_params}
     for name, params in targets.items():
-        _assert_same(_leaves(params), _ref_leaves(ref.targets[name]))
+        _assert_same(_leaves(params), _ref_leaves(ref.targets[name], input_major=name != "global"))
     # the updates moved the weights (a test of something that could fail)
     fresh = make_learner("frl", EnvConfig(num_uavs=3, num_devices=6, hop2_subcarriers=2),
                          net=NET, seed=3)

@@ -1,4 +1,7 @@
-"""``StackedMLP`` against torchrl's ``MultiAgentMLP(share_params=False)``, which it replaces."""
+"""``StackedMLP`` against torchrl's ``MultiAgentMLP(share_params=False)``, which it replaces.
+
+``StackedMLP`` stores each linear weight input-major, ``[n, in, out]``: the transpose of
+``MultiAgentMLP``'s ``[n, out, in]``, with the same values."""
 
 from __future__ import annotations
 
@@ -29,14 +32,23 @@ def _pair(layernorm: bool, n_agents: int = 4, n_in: int = 5, n_out: int = 3):
 def test_same_initial_weights_and_outputs_as_multiagent_mlp(layernorm):
     ours, theirs = _pair(layernorm)
     leaves = list(theirs.params.values(True, True))
-    assert [p.shape for p in ours.parameters()] == [p.shape for p in leaves]
+    linear_weights = {id(layer.weight) for layer in ours.layers
+                      if type(layer).__name__ == "StackedLinear"}
+
+    def theirs_as_ours(p, q):  # MultiAgentMLP's leaf q in the layout of our parameter p
+        return q.detach().transpose(1, 2) if id(p) in linear_weights else q.detach()
+
+    assert len(linear_weights) == len(HIDDEN) + 1
+    assert [p.shape for p in ours.parameters()] == [theirs_as_ours(p, q).shape
+                                                   for p, q in zip(ours.parameters(), leaves)]
     for p, q in zip(ours.parameters(), leaves):
-        torch.testing.assert_close(p.detach(), q.detach(), rtol=0, atol=0)
+        torch.testing.assert_close(p.detach(), theirs_as_ours(p, q), rtol=0, atol=0)
+        assert p.is_contiguous()
     if layernorm:  # non-trivial affine parameters, so the LayerNorm's affine is checked too
         with torch.no_grad():
             for p, q in zip(ours.parameters(), leaves):
-                noise = torch.randn_like(p)
-                p.add_(noise)
+                noise = torch.randn_like(q)
+                p.add_(noise.transpose(1, 2) if id(p) in linear_weights else noise)
                 q.add_(noise)
     x = torch.randn(7, 2, 4, 5)
     torch.testing.assert_close(ours(x), theirs(x), rtol=1e-6, atol=1e-6)
@@ -52,6 +64,8 @@ def test_each_agent_has_its_own_network():
     assert x.grad[:, [0, 1, 3]].abs().sum() == 0
     for p in ours.parameters():
         assert p.grad[2].abs().sum() > 0 and p.grad[[0, 1, 3]].abs().sum() == 0
+        # the gradient comes out in the parameter's own (contiguous) layout: no copy
+        assert p.grad.stride() == p.stride()
 
 
 def test_wrong_agent_count_is_refused():
@@ -78,9 +92,11 @@ def test_plain_mlp_detection_and_stacked_forward():
     out = stacked_mlp_forward(linear_pairs(leaves), x.expand(2, 5, 4), nn.ReLU())
     for j, m in enumerate(mlps):
         torch.testing.assert_close(out[j], m(x))
-    lin = StackedLinear(torch.randn(3, 5, 4), torch.randn(3, 5))
+    w_out_in = torch.randn(3, 5, 4)                 # nn.Linear layout, as drawn
+    lin = StackedLinear(w_out_in, torch.randn(3, 5))
+    assert lin.weight.shape == (3, 4, 5) and lin.weight.is_contiguous()
     xs = torch.randn(3, 7, 4)
-    torch.testing.assert_close(lin(xs), xs @ lin.weight.transpose(1, 2) + lin.bias[:, None])
+    torch.testing.assert_close(lin(xs), xs @ w_out_in.transpose(1, 2) + lin.bias[:, None])
 
 
 def test_per_agent_linear_is_the_per_agent_affine_map():

@@ -9,8 +9,11 @@ each layer as one ``baddbmm`` over all agents instead of ``torch.vmap`` over a
 functional call, which on a CPU costs more than the products themselves at the
 sizes a 2-core machine trains (``docs/performance.md``, "Learner speed").
 
-Parameters are in ``nn.Linear`` layout, stacked: weight ``[n, out, in]``, bias
-``[n, out]`` (LayerNorm: weight and bias ``[n, h]``).
+Parameters are stacked on a leading agent dim: weight ``[n, in, out]`` (input-major: the
+transpose of ``nn.Linear``'s ``[out, in]`` per agent, so that ``x·W`` runs on dense
+operands and its gradient comes out in the parameter's own layout), bias ``[n, out]``
+(LayerNorm: weight and bias ``[n, h]``). Learner checkpoints written with the earlier
+``[n, out, in]`` layout are transposed on load (``training.learner.WEIGHT_LAYOUT``).
 """
 
 from __future__ import annotations
@@ -23,20 +26,21 @@ from torchrl.modules import MLP
 
 
 class StackedLinear(nn.Module):
-    """``n`` affine maps on ``[n, B, in]`` -> ``[n, B, out]`` (weight ``[n, out, in]``).
+    """``n`` affine maps on ``[n, B, in]`` -> ``[n, B, out]``: ``x·W + b``.
 
-    Computed feature-major, ``(W·xᵀ + b)ᵀ``, so that the weight's gradient comes out in
-    its own layout (see :meth:`StackedMLP.forward`).
+    Args:
+        weight: ``[n, out, in]`` (``nn.Linear`` layout, as drawn); stored transposed,
+            ``[n, in, out]``, contiguous.
+        bias: ``[n, out]``.
     """
 
     def __init__(self, weight: Tensor, bias: Tensor) -> None:
         super().__init__()
-        self.weight = nn.Parameter(weight)
+        self.weight = nn.Parameter(weight.detach().transpose(1, 2).contiguous())
         self.bias = nn.Parameter(bias)
 
     def forward(self, x: Tensor) -> Tensor:
-        return torch.baddbmm(self.bias.unsqueeze(-1), self.weight,
-                             x.transpose(-1, -2)).transpose(-1, -2)
+        return torch.baddbmm(self.bias.unsqueeze(-2), x, self.weight)
 
 
 class StackedLayerNorm(nn.Module):
@@ -72,7 +76,7 @@ class StackedMLP(nn.Module):
         >>> net(torch.zeros(5, 3, 4)).shape
         torch.Size([5, 3, 2])
         >>> [tuple(p.shape) for p in net.parameters()]
-        [(3, 8, 4), (3, 8), (3, 2, 8), (3, 2)]
+        [(3, 4, 8), (3, 8), (3, 8, 2), (3, 2)]
     """
 
     def __init__(self, n_agents: int, n_in: int, n_out: int, *, hidden: Sequence[int],
@@ -100,6 +104,17 @@ class StackedMLP(nn.Module):
         self.n_agents = n_agents
         self.n_in = n_in
         self.n_out = n_out
+        # The layer sequence, resolved once: per linear layer, (its parameter dict, the
+        # LayerNorm after it or None, whether the activation follows). The dicts, not the
+        # tensors: a loss swaps other parameters into the same slots for a call
+        # (``TwoGroupLoss._call``), so the tensors are read at every call.
+        plan: list[list] = []
+        for i, layer in enumerate(layers):
+            if isinstance(layer, StackedLinear):
+                plan.append([layer._parameters, None, i < len(layers) - 1])
+            else:
+                plan[-1][1] = layer
+        self._plan = [tuple(step) for step in plan]
 
     def last_layer(self) -> list[nn.Parameter]:
         """Weight and bias of the output layer (zeroed by a residual policy)."""
@@ -107,31 +122,35 @@ class StackedMLP(nn.Module):
         return [last.weight, last.bias]
 
     def forward(self, *inputs: Tensor) -> Tensor:
+        n = self.n_agents
         for x in inputs:
-            if x.ndim < 2 or x.shape[-2] != self.n_agents:
-                raise ValueError(f"StackedMLP expected input with shape[-2]={self.n_agents} "
+            if x.ndim < 2 or x.shape[-2] != n:
+                raise ValueError(f"StackedMLP expected input with shape[-2]={n} "
                                  f"agents, got {tuple(x.shape)}")
         batch = inputs[0].shape[:-2]
         # agent-leading and contiguous, in one copy (the concatenation of the agent-leading
         # views): every product then runs on dense blocks (a strided first product
         # measured ≈ 20 % slower)
-        parts = [x.reshape(-1, self.n_agents, x.shape[-1]).transpose(0, 1) for x in inputs]
-        x = parts[0].contiguous() if len(parts) == 1 else torch.cat(parts, dim=-1)  # [n, B, in]
-        # Feature-major products h ← W·h + b on h [n, features, B]: the weight enters as
-        # stored ([n, out, in]), so its gradient comes out contiguous. (x·Wᵀ would give the
-        # gradient of a transposed view, which autograd copies into the contiguous
-        # parameter layout: measured 2× the whole backward at the paper's sizes.) The
-        # layers' maths is inline: no module call per layer.
-        h = x.transpose(-1, -2)                                             # [n, in, B]
-        layers, act, last = self.layers, self.activation, len(self.layers) - 1
-        for i, layer in enumerate(layers):
-            if isinstance(layer, StackedLinear):
-                h = torch.baddbmm(layer.bias.unsqueeze(-1), layer.weight, h)
-                if i < last and not isinstance(layers[i + 1], StackedLayerNorm):
-                    h = act(h)
-            else:
-                h = act(layer(h.transpose(-1, -2))).transpose(-1, -2)
-        return h.permute(2, 0, 1).reshape(*batch, self.n_agents, h.shape[-2])
+        if len(inputs) == 1:
+            h = inputs[0].reshape(-1, n, inputs[0].shape[-1]).transpose(0, 1).contiguous()
+        else:
+            h = torch.cat([x.reshape(-1, n, x.shape[-1]).transpose(0, 1) for x in inputs],
+                          dim=-1)                                           # [n, B, in]
+        # h ← h·W + b per layer, W the dense [n, in, out] block: no transposed operand, and
+        # W's gradient hᵀ·g comes out in W's own layout. The layers' maths is inline (no
+        # module call per layer; the activation as a function where it is one).
+        act = _FUNCTIONAL.get(type(self.activation), self.activation)
+        for params, norm, activate in self._plan:
+            h = torch.baddbmm(params["bias"].unsqueeze(-2), h, params["weight"])
+            if norm is not None:
+                h = norm(h)
+            if activate:
+                h = act(h)
+        return h.transpose(0, 1).reshape(*batch, n, h.shape[-1])
+
+
+_FUNCTIONAL: dict[type[nn.Module], object] = {nn.ReLU: torch.relu, nn.Tanh: torch.tanh}
+"""Parameter-free activations as the functions they call (no module call per layer)."""
 
 
 def plain_mlp_activation(module: nn.Module) -> type[nn.Module] | None:
@@ -162,18 +181,19 @@ def linear_pairs(leaves: Sequence[Tensor]) -> list[tuple[Tensor, Tensor]]:
 
 
 def stacked_mlp_forward(layers: Sequence[tuple[Tensor, Tensor]], x: Tensor,
-                        activation: nn.Module, *, first: Tensor | None = None) -> Tensor:
+                        activation: nn.Module) -> Tensor:
     """J copies of a plain MLP at once: ``x [J, B, in]`` -> ``[J, B, out]`` (one ``baddbmm``
-    per layer); ``layers`` from :func:`linear_pairs`.
+    per layer); ``layers`` from :func:`linear_pairs` (``nn.Linear`` layout, ``[J, out, in]``).
 
-    ``first``: the first layer's pre-activation ``[J, B, h]`` if already computed (``x`` is
-    then ignored), so that a caller can build it more cheaply (FRL's actor loss).
+    Feature-major products ``h ← W·h + b`` on ``h [J, features, B]``: the weights enter as
+    stored, so their gradients come out contiguous (``x·Wᵀ`` would give the gradient of a
+    transposed view, which autograd copies into the parameter's layout: measured 2× the
+    whole backward at the paper's sizes).
     """
     last = len(layers) - 1
-    h = x.transpose(-1, -2) if first is None else first.transpose(-1, -2)    # [J, in, B]
+    h = x.transpose(-1, -2)                                                  # [J, in, B]
     for i, (w, b) in enumerate(layers):
-        if i > 0 or first is None:  # feature-major, as StackedMLP.forward (contiguous grads)
-            h = torch.baddbmm(b.unsqueeze(-1), w, h)
+        h = torch.baddbmm(b.unsqueeze(-1), w, h)
         if i < last:
             h = activation(h)
     return h.transpose(-1, -2)

@@ -220,10 +220,9 @@ class TwoGroupLoss(LossModule):
         ``params.to_module(module)`` does, without its per-call traversal of the module
         tree (``docs/performance.md``, "Learner speed").
         """
-        module = getattr(self, name)
-        keys, slots, holds_online = self._slots(name)
-        if holds_online and params is getattr(self, f"{name}_params"):
-            return module.module(*inputs)
+        inner, online, slots, holds_online = self._slots(name)
+        if holds_online and params is online:
+            return inner(*inputs)
         leaves = self.param_leaves(params)
         if len(leaves) != len(slots):
             raise ValueError(f"{name}: {len(leaves)} parameters given, the network has "
@@ -232,14 +231,16 @@ class TwoGroupLoss(LossModule):
         for (sub, attr), leaf in zip(slots, leaves):
             sub._parameters[attr] = leaf
         try:
-            return module.module(*inputs)
+            return inner(*inputs)
         finally:
             for (sub, attr), old in zip(slots, saved):
                 sub._parameters[attr] = old
 
-    def _slots(self, name: str) -> tuple[list[tuple[str, ...]], list[tuple[nn.Module, str]], bool]:
-        """``(keys, (submodule, attribute) per key, whether the module holds the online
-        parameters)`` of network ``name``, cached (TorchRL's ``_apply`` erases ``_cache*``)."""
+    def _slots(self, name: str) -> tuple[nn.Module, TensorDictBase,
+                                         list[tuple[nn.Module, str]], bool]:
+        """``(the TensorDictModule's inner module, the online parameters, (submodule,
+        attribute) per parameter key, whether the module holds the online parameters)`` of
+        network ``name``, cached (TorchRL's ``_apply`` erases ``_cache*``)."""
         cache = self.__dict__.setdefault("_cache_slots", {})
         if name not in cache:
             module = getattr(self, name)
@@ -257,7 +258,7 @@ class TwoGroupLoss(LossModule):
             holds = (online.batch_size == torch.Size([]) and
                      all(sub._parameters[attr] is online.get(key)
                          for key, (sub, attr) in zip(keys, slots)))
-            cache[name] = (keys, slots, holds)
+            cache[name] = (module.module, online, slots, holds)
         return cache[name]
 
     # ----------------------------------------------------------- actions
@@ -269,13 +270,14 @@ class TwoGroupLoss(LossModule):
         action when the actor is residual on a prior) from the batch root, or from
         ``"next"`` when ``nxt``.
         """
+        cache = self.__dict__.setdefault("_cache_actor_keys", {})
+        if nxt not in cache:  # each actor's in_keys, at the root or under "next"
+            cache[nxt] = [[_next(key) if nxt else key for key in getattr(self, name).in_keys]
+                          for name in ("uav_actor", "bs_actor")]
         out = []
-        for name in ("uav_actor", "bs_actor"):
-            module = getattr(self, name)
+        for name, keys in zip(("uav_actor", "bs_actor"), cache[nxt]):
             params = getattr(self, f"target_{name}_params" if target else f"{name}_params")
-            inputs = [tensordict.get(_next(key) if nxt else key).detach()
-                      for key in module.in_keys]
-            out.append(self._call(name, params, *inputs))
+            out.append(self._call(name, params, *[tensordict.get(key).detach() for key in keys]))
         return out[0], out[1]
 
     def online_actions(self, tensordict: TensorDictBase) -> tuple[Tensor, Tensor]:

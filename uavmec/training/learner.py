@@ -31,6 +31,7 @@ from torchrl.objectives import SoftUpdate
 from uavmec.env.config import EnvConfig
 from uavmec.models import NetworkConfig
 from uavmec.models.critics import CRITIC_ARCHS
+from uavmec.models.stacked import StackedLinear
 from uavmec.objectives import FRLLoss, MADDPGLoss, TwoGroupLoss
 from uavmec.objectives.federation import Federation
 
@@ -234,26 +235,74 @@ class Learner:
                 "federation_rounds": self.federation_rounds}
 
     def state_dict(self) -> dict[str, Any]:
-        """Networks and targets (the loss), both optimizers, the updater and the counters."""
+        """Networks and targets (the loss), both optimizers, the updater, the counters and the
+        :data:`WEIGHT_LAYOUT` of the stacked weights."""
         return {"loss": self.loss.state_dict(), "critic_optim": self.critic_optim.state_dict(),
                 "actor_optim": self.actor_optim.state_dict(),
-                "target_updater": self.target_updater.state_dict(), "counters": self.counters()}
+                "target_updater": self.target_updater.state_dict(), "counters": self.counters(),
+                "weight_layout": WEIGHT_LAYOUT}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restore :meth:`state_dict` in place (optimizers keep their parameter references).
 
         Checkpoints written before the networks became :class:`~uavmec.models.stacked.StackedMLP`
         (``MultiAgentMLP`` names ``….params.<i>.weight``) are renamed on the way in
-        (:func:`migrate_multiagent_keys`): the same tensors, in the same order.
+        (:func:`migrate_multiagent_keys`): the same tensors, in the same order. Checkpoints
+        without ``weight_layout`` hold the stacked weights (and their Adam moments) as
+        ``[n, out, in]``; they are transposed to :data:`WEIGHT_LAYOUT` on the way in.
         """
-        self.loss.load_state_dict(migrate_multiagent_keys(state["loss"]))
-        self.critic_optim.load_state_dict(state["critic_optim"])
-        self.actor_optim.load_state_dict(state["actor_optim"])
+        loss_state = migrate_multiagent_keys(state["loss"])
+        critic_optim, actor_optim = state["critic_optim"], state["actor_optim"]
+        if state.get("weight_layout") != WEIGHT_LAYOUT:  # written before: [n, out, in]
+            weights = stacked_linear_weights(self.loss)
+            loss_state = {key: value.transpose(-1, -2).contiguous() if key in weights else value
+                          for key, value in loss_state.items()}
+            critic_optim = _transpose_optimizer_state(self.critic_optim, critic_optim,
+                                                      set(weights.values()))
+            actor_optim = _transpose_optimizer_state(self.actor_optim, actor_optim,
+                                                     set(weights.values()))
+        self.loss.load_state_dict(loss_state)
+        self.critic_optim.load_state_dict(critic_optim)
+        self.actor_optim.load_state_dict(actor_optim)
         self.target_updater.load_state_dict(state["target_updater"])
         counters = state["counters"]
         self.critic_updates = int(counters["critic_updates"])
         self.actor_updates = int(counters["actor_updates"])
         self.federation_rounds = int(counters["federation_rounds"])
+
+
+WEIGHT_LAYOUT = "input-major"
+"""How a learner checkpoint stores the weights of the per-agent
+:class:`~uavmec.models.stacked.StackedLinear` layers: ``[n, in, out]``. Checkpoints without
+this marker (written before it) hold them as ``[n, out, in]``."""
+
+
+def stacked_linear_weights(loss: TwoGroupLoss) -> dict[str, torch.nn.Parameter]:
+    """``{loss state-dict key: parameter}`` of every :class:`StackedLinear` weight of
+    ``loss``'s networks (online keys; their ``target_`` copies map to the same parameter)."""
+    out = {}
+    for name in ("uav_actor", "bs_actor", *loss.critic_names):
+        for path, sub in getattr(loss, name).named_modules():
+            if isinstance(sub, StackedLinear):
+                for prefix in ("", "target_"):
+                    out[f"{prefix}{name}_params.{path}.weight"] = sub.weight
+    return out
+
+
+def _transpose_optimizer_state(optim: torch.optim.Optimizer, state: Mapping[str, Any],
+                               weights: set[torch.nn.Parameter]) -> dict[str, Any]:
+    """``state`` (an ``optim.state_dict()`` of the ``[n, out, in]`` layout) with the moment
+    tensors of the parameters in ``weights`` transposed to ``[n, in, out]``."""
+    params = [p for group in optim.param_groups for p in group["params"]]
+    index = {i for i, p in enumerate(params) if any(p is w for w in weights)}
+    moved = {}
+    for i, entry in state["state"].items():
+        if int(i) in index:
+            entry = {k: v.transpose(-1, -2).contiguous()
+                     if isinstance(v, torch.Tensor) and v.ndim == 3 else v
+                     for k, v in entry.items()}
+        moved[i] = entry
+    return {**state, "state": moved}
 
 
 def migrate_multiagent_keys(state: Mapping[str, Any]) -> dict[str, Any]:
