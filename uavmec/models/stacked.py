@@ -128,14 +128,13 @@ class StackedMLP(nn.Module):
                 raise ValueError(f"StackedMLP expected input with shape[-2]={n} "
                                  f"agents, got {tuple(x.shape)}")
         batch = inputs[0].shape[:-2]
-        # agent-leading and contiguous, in one copy (the concatenation of the agent-leading
-        # views): every product then runs on dense blocks (a strided first product
-        # measured ≈ 20 % slower)
-        if len(inputs) == 1:
-            h = inputs[0].reshape(-1, n, inputs[0].shape[-1]).transpose(0, 1).contiguous()
+        # agent-leading [n, B, in]: one input as a view (its rows stay contiguous, which is
+        # all the product needs: a copy measured slower), several concatenated (one copy)
+        flat = [x if x.ndim == 3 else x.reshape(-1, n, x.shape[-1]) for x in inputs]
+        if len(flat) == 1:
+            h = flat[0].transpose(0, 1)
         else:
-            h = torch.cat([x.reshape(-1, n, x.shape[-1]).transpose(0, 1) for x in inputs],
-                          dim=-1)                                           # [n, B, in]
+            h = torch.cat([x.transpose(0, 1) for x in flat], dim=-1)
         # h ← h·W + b per layer, W the dense [n, in, out] block: no transposed operand, and
         # W's gradient hᵀ·g comes out in W's own layout. The layers' maths is inline (no
         # module call per layer; the activation as a function where it is one).
