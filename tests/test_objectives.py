@@ -356,3 +356,20 @@ def test_forward_returns_both_losses_and_policy_shares_weights(make) -> None:
     policy_params = {id(p) for p in loss.policy.parameters()}
     assert policy_params == {id(p) for p in loss.actor_parameters()}
     assert not policy_params & {id(p) for p in loss.critic_parameters()}
+
+
+def test_td0_target_by_hand():
+    """``y = r + γ·(1 − terminated)·Q'``: 2 + 0.5·10 = 7 live; r = 3 terminated, whatever Q'
+    is (a non-finite Q' of a terminated sample does not leak into its target)."""
+    from uavmec.objectives import td0_target
+
+    reward = torch.tensor([[2.0], [3.0]])
+    terminated = torch.tensor([[False], [True]])
+    q_next = torch.tensor([[10.0], [float("nan")]])
+    want = torch.tensor([[7.0], [3.0]])
+    torch.testing.assert_close(td0_target(reward, terminated, q_next, 0.5), want)
+    torch.testing.assert_close(td0_target(reward, terminated, q_next, torch.tensor([[0.5], [0.25]])),
+                               want)
+    live = td0_target(reward, torch.zeros_like(terminated), torch.tensor([[10.0], [4.0]]),
+                      torch.tensor([[0.5], [0.25]]))
+    torch.testing.assert_close(live, torch.tensor([[7.0], [4.0]]))

@@ -72,9 +72,14 @@ def td0_target(reward: Tensor, terminated: Tensor, next_value: Tensor,
     """``y = r + γ·(1 − terminated)·Q'`` (all shaped alike, e.g. ``[N, n, 1]``).
 
     ``gamma`` may be a tensor broadcastable to ``reward`` (per-sample ``γ^k`` of
-    n-step returns).
+    n-step returns). Computed as ``where(terminated, r, r + γ·Q')``: the same values, in
+    fewer ops, and a terminated sample's target is ``r`` even where ``Q'`` is not finite.
     """
-    return reward + gamma * (~terminated.bool()).to(reward.dtype) * next_value
+    if isinstance(gamma, Tensor):
+        bootstrapped = reward + gamma * next_value
+    else:
+        bootstrapped = torch.add(reward, next_value, alpha=float(gamma))
+    return torch.where(terminated.bool(), reward, bootstrapped)
 
 
 def _unsqueeze_to(x: Tensor | float, ndim: int) -> Tensor | float:
@@ -316,13 +321,15 @@ class TwoGroupLoss(LossModule):
         return torch.pow(self.gamma, self.steps_to_next(tensordict))
 
     def centred_reward(self, tensordict: TensorDictBase, group: str, *,
-                       update: bool = False) -> Tensor:
+                       update: bool = False, reward: Tensor | None = None) -> Tensor:
         """The (n-step) reward of ``group``, minus ``r̄·(1 − γ^k)/(1 − γ)`` when centring is on.
 
         With ``update``, r̄ first moves toward this batch's per-step mean reward
-        (EMA with rate ``centering_rate``; the first batch sets it).
+        (EMA with rate ``centering_rate``; the first batch sets it). ``reward``: the batch's
+        reward of ``group`` if already read (:meth:`_reward_terminated`).
         """
-        reward, _ = self._reward_terminated(tensordict, group)
+        if reward is None:
+            reward, _ = self._reward_terminated(tensordict, group)
         if not self.reward_centering:
             return reward
         # Σ_{i<k} γ^i = (1 − γ^k)/(1 − γ) (= k for γ = 1), k steps summed into this reward

@@ -233,8 +233,8 @@ class FRLLoss(TwoGroupLoss):
             next_state = tensordict.get(_next(self.tensor_keys.state))
             q_next = self.global_qs(self.target_global_critic_params, next_state, joint_next)
             q_next = q_next.min(0).values                                 # [N, 1]
-            _, terminated = self._reward_terminated(tensordict, "bs")
-            reward = self.centred_reward(tensordict, "bs", update=True)
+            reward, terminated = self._reward_terminated(tensordict, "bs")
+            reward = self.centred_reward(tensordict, "bs", update=True, reward=reward)
             return td0_target(reward.reshape(q_next.shape), terminated.reshape(q_next.shape),
                               q_next, self.discount(tensordict))
 
@@ -254,9 +254,10 @@ class FRLLoss(TwoGroupLoss):
                 obs_next = tensordict.get(_next(getattr(k, f"{group}_observation")))
                 q_next = self.local_q(group, getattr(self, f"target_{group}_local_critic_params"),
                                       obs_next, actions[group])
-                _, terminated = self._reward_terminated(tensordict, group)
+                reward, terminated = self._reward_terminated(tensordict, group)
                 # the BS reward's r̄ was updated by the global target of this batch
-                reward = self.centred_reward(tensordict, group, update=group == "uav")
+                reward = self.centred_reward(tensordict, group, update=group == "uav",
+                                             reward=reward)
                 gk = _unsqueeze_to(self.discount(tensordict), reward.ndim)
                 out[group] = td0_target(reward, terminated, q_next, gk)
         return out

@@ -115,8 +115,8 @@ class MADDPGLoss(TwoGroupLoss):
                                                        joint_next.shape[-1])
                 q_next = self.central_q(group, getattr(self, f"target_{group}_critic_params"),
                                         next_state, rows)
-                _, terminated = self._reward_terminated(tensordict, group)
-                reward = self.centred_reward(tensordict, group, update=True)
+                reward, terminated = self._reward_terminated(tensordict, group)
+                reward = self.centred_reward(tensordict, group, update=True, reward=reward)
                 gk = _unsqueeze_to(self.discount(tensordict), reward.ndim)
                 out[group] = td0_target(reward, terminated, q_next, gk)
         return out
