@@ -4,7 +4,9 @@
 * ``FRLLoss._actor_global_q``: the actor loss's first global-critic layer computed once and
   corrected per agent vs the M+1 full joint-action rows;
 * ``TwoGroupLoss._call``: an online call runs the module as it is (it holds the online
-  parameters), other parameters are swapped in and the online ones put back.
+  parameters), other parameters are swapped in and the online ones put back;
+* ``TwoGroupLoss._functional``: plain ``StackedMLP`` networks (and ``tanh`` of one) computed
+  from the parameter leaves directly vs the module with those leaves swapped in.
 """
 
 from __future__ import annotations
@@ -130,3 +132,41 @@ def _shape_of(loss, key):
     if key[-1] == "joint_action":
         return ((b.get((group, "action")).shape[1], n) if group else (n,))
     raise KeyError(key)
+
+
+@pytest.mark.parametrize("algo", ["frl", "maddpg"])
+def test_functional_networks_equal_the_modules(algo):
+    """For every network with a functional form, online, target and detached leaves give
+    the module's values, and the online leaves its gradients."""
+    loss = make_learner(algo, CFG, net=NET, seed=2).loss
+    names = [n for n in ("uav_actor", "bs_actor", *loss.critic_names) if loss._functional(n)]
+    assert {"uav_actor", "bs_actor"} <= set(names) and len(names) >= 4   # actors + critics
+    for name in names:
+        module = getattr(loss, name)
+        fn = loss._functional(name)
+        inputs = [torch.randn(5, *spec) for spec in _input_shapes(loss, module)]
+        for params in (getattr(loss, f"{name}_params"), getattr(loss, f"target_{name}_params")):
+            with params.to_module(module):
+                want = module.module(*inputs)
+            torch.testing.assert_close(fn(loss.param_leaves(params), *inputs), want,
+                                       rtol=1e-6, atol=1e-6)
+        online = loss.param_leaves(getattr(loss, f"{name}_params"))
+        got = fn(online, *inputs)
+        grads = torch.autograd.grad(got.square().sum(), online)
+        want = torch.autograd.grad(module.module(*inputs).square().sum(), online)
+        for a, b in zip(grads, want):
+            torch.testing.assert_close(a, b, rtol=1e-6, atol=1e-6)
+        # the loss's call takes the functional path and gives the same
+        torch.testing.assert_close(loss._call(name, loss.detached_leaves(name), *inputs),
+                                   got.detach(), rtol=1e-6, atol=1e-6)
+
+
+def test_no_functional_form_where_the_network_is_not_plain():
+    """A residual actor (on a prior), LayerNorm critics and the global critic run as
+    modules."""
+    loss = make_learner("frl", CFG, net=NET, seed=0, critic_layernorm=True).loss
+    assert loss._functional("uav_local_critic") is None
+    assert loss._functional("global_critic") is None
+    assert loss._functional("uav_actor") is not None
+    prior = make_learner("frl", CFG, net=NET, seed=0, prior="greedy").loss
+    assert prior._functional("uav_actor") is None

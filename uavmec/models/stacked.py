@@ -115,6 +115,7 @@ class StackedMLP(nn.Module):
             else:
                 plan[-1][1] = layer
         self._plan = [tuple(step) for step in plan]
+        self._plain = all(norm is None for _, norm, _ in self._plan)
 
     def last_layer(self) -> list[nn.Parameter]:
         """Weight and bias of the output layer (zeroed by a residual policy)."""
@@ -127,29 +128,72 @@ class StackedMLP(nn.Module):
             if x.ndim < 2 or x.shape[-2] != n:
                 raise ValueError(f"StackedMLP expected input with shape[-2]={n} "
                                  f"agents, got {tuple(x.shape)}")
-        batch = inputs[0].shape[:-2]
-        # agent-leading [n, B, in]: one input as a view (its rows stay contiguous, which is
-        # all the product needs: a copy measured slower), several concatenated (one copy)
-        flat = [x if x.ndim == 3 else x.reshape(-1, n, x.shape[-1]) for x in inputs]
-        if len(flat) == 1:
-            h = flat[0].transpose(0, 1)
-        else:
-            h = torch.cat([x.transpose(0, 1) for x in flat], dim=-1)
-        # h ← h·W + b per layer, W the dense [n, in, out] block: no transposed operand, and
-        # W's gradient hᵀ·g comes out in W's own layout. The layers' maths is inline (no
-        # module call per layer; the activation as a function where it is one).
-        act = _FUNCTIONAL.get(type(self.activation), self.activation)
+        act = inplace_activation(self.activation)
+        if self.plain:
+            return stacked_apply([(p["weight"], p["bias"]) for p, _, _ in self._plan], inputs,
+                                 n, act)
+        h = agent_leading(inputs, n)
         for params, norm, activate in self._plan:
             h = torch.baddbmm(params["bias"].unsqueeze(-2), h, params["weight"])
             if norm is not None:
                 h = norm(h)
             if activate:
                 h = act(h)
-        return h.transpose(0, 1).reshape(*batch, n, h.shape[-1])
+        return h.transpose(0, 1).reshape(*inputs[0].shape[:-2], n, h.shape[-1])
+
+    @property
+    def plain(self) -> bool:
+        """No LayerNorm: the network is :func:`stacked_apply` of its ``(weight, bias)``
+        pairs, in :meth:`parameters` order."""
+        return self._plain
 
 
-_FUNCTIONAL: dict[type[nn.Module], object] = {nn.ReLU: torch.relu, nn.Tanh: torch.tanh}
-"""Parameter-free activations as the functions they call (no module call per layer)."""
+def agent_leading(inputs: Sequence[Tensor], n_agents: int) -> Tensor:
+    """``[*, n, in_i]`` inputs -> ``[n, B, Σ in_i]`` (``B`` the flattened ``*``).
+
+    One input is returned as a view (its rows stay contiguous, which is all the row-major
+    product needs: a copy measured slower); several are concatenated (one copy).
+    """
+    flat = [x if x.ndim == 3 else x.reshape(-1, n_agents, x.shape[-1]) for x in inputs]
+    if len(flat) == 1:
+        return flat[0].transpose(0, 1)
+    return torch.cat([x.transpose(0, 1) for x in flat], dim=-1)
+
+
+def stacked_apply(layers: Sequence[tuple[Tensor, Tensor]], inputs: Sequence[Tensor],
+                  n_agents: int, activation) -> Tensor:
+    """A plain :class:`StackedMLP` (no LayerNorm) as a function of its parameters.
+
+    ``layers``: ``[(weight [n, in, out], bias [n, out]), …]``; ``inputs``: ``[*, n, in_i]``,
+    concatenated on the last dim; ``activation``: a callable applied after every hidden
+    layer (:func:`inplace_activation` of the network's). Returns ``[*, n, out]``.
+
+    ``h ← h·W + b`` per layer, W the dense ``[n, in, out]`` block: no transposed operand,
+    and W's gradient ``hᵀ·g`` comes out in W's own layout. A loss calls it with target or
+    detached parameters directly (``TwoGroupLoss._call``): no module call, no swap.
+    """
+    h = agent_leading(inputs, n_agents)
+    last = len(layers) - 1
+    for i, (w, b) in enumerate(layers):
+        h = torch.baddbmm(b.unsqueeze(-2), h, w)
+        if i < last:
+            h = activation(h)
+    return h.transpose(0, 1).reshape(*inputs[0].shape[:-2], n_agents, h.shape[-1])
+
+
+_INPLACE: dict[type[nn.Module], object] = {nn.ReLU: torch.relu_, nn.Tanh: torch.tanh_}
+"""Parameter-free activations as in-place functions."""
+
+
+def inplace_activation(module: nn.Module):
+    """``module``'s activation as an in-place function (ReLU, Tanh), else ``module`` itself.
+
+    For a hidden layer's pre-activation only, a fresh tensor that nothing else reads: the
+    product or normalisation that made it does not need it for its backward, and ReLU's and
+    tanh's backward read their output, so the in-place form gives the same values and
+    gradients with one allocation and one pass fewer.
+    """
+    return _INPLACE.get(type(module), module)
 
 
 def plain_mlp_activation(module: nn.Module) -> type[nn.Module] | None:
@@ -191,8 +235,9 @@ def stacked_mlp_forward(layers: Sequence[tuple[Tensor, Tensor]], x: Tensor,
     """
     last = len(layers) - 1
     h = x.transpose(-1, -2)                                                  # [J, in, B]
+    act = inplace_activation(activation)
     for i, (w, b) in enumerate(layers):
         h = torch.baddbmm(b.unsqueeze(-1), w, h)
         if i < last:
-            h = activation(h)
+            h = act(h)
     return h.transpose(-1, -2)

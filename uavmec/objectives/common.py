@@ -36,6 +36,8 @@ from torchrl.objectives import LossModule
 from torchrl.objectives.utils import ValueEstimators
 
 from uavmec.env.config import EnvConfig
+from uavmec.models.actors import ActionHead
+from uavmec.models.stacked import StackedMLP, inplace_activation, stacked_apply
 
 
 def flat_joint_action(uav_action: Tensor, bs_action: Tensor) -> Tensor:
@@ -226,6 +228,9 @@ class TwoGroupLoss(LossModule):
         tree (``docs/performance.md``, "Learner speed").
         """
         inner, online, slots, holds_online = self._slots(name)
+        fn = self._functional(name) if holds_online else None
+        if fn is not None:  # computed from the leaves themselves: no module call, no swap
+            return fn(self.param_leaves(params), *inputs)
         if holds_online and params is online:
             return inner(*inputs)
         leaves = self.param_leaves(params)
@@ -240,6 +245,22 @@ class TwoGroupLoss(LossModule):
         finally:
             for (sub, attr), old in zip(slots, saved):
                 sub._parameters[attr] = old
+
+    def _functional(self, name: str):
+        """``fn(leaves, *inputs)``: network ``name`` computed from a list of its parameter
+        leaves (key order) by :func:`~uavmec.models.stacked.stacked_apply`, where the
+        network is a plain ``StackedMLP`` (the local and MADDPG critics) or ``tanh`` of one
+        (a non-residual actor); ``None`` for any other network. Cached.
+
+        Checked once against the module: its parameters, in order, must be the very leaves
+        of ``<name>_params`` (so a target's leaves map onto the same layers).
+        """
+        cache = self.__dict__.setdefault("_cache_functional", {})
+        if name not in cache:
+            inner = self._slots(name)[0]
+            cache[name] = _functional_of(inner,
+                                         self.param_leaves(getattr(self, f"{name}_params")))
+        return cache[name]
 
     def _slots(self, name: str) -> tuple[nn.Module, TensorDictBase,
                                          list[tuple[nn.Module, str]], bool]:
@@ -394,6 +415,29 @@ class TwoGroupLoss(LossModule):
         if gamma is not None:
             self.gamma = float(gamma)
         return self
+
+
+def _functional_of(inner: nn.Module, online_leaves: list[Tensor]):
+    """:meth:`TwoGroupLoss._functional` for the inner module ``inner`` holding
+    ``online_leaves``."""
+    body, head = inner, None
+    if type(inner) is ActionHead:
+        if inner.residual:
+            return None
+        body, head = inner.body, torch.tanh
+    if type(body) is not StackedMLP or not body.plain:
+        return None
+    params = [p for layer in body.layers for p in (layer.weight, layer.bias)]
+    if len(params) != len(online_leaves) or any(p is not q for p, q in zip(params,
+                                                                           online_leaves)):
+        return None
+    n, act = body.n_agents, inplace_activation(body.activation)
+
+    def fn(leaves: list[Tensor], *inputs: Tensor) -> Tensor:
+        out = stacked_apply(list(zip(leaves[0::2], leaves[1::2])), inputs, n, act)
+        return out if head is None else head(out)
+
+    return fn
 
 
 def squared_error_per_agent(pred: Tensor, target: Tensor) -> Tensor:

@@ -26,7 +26,8 @@ from torch import Tensor
 
 from uavmec.env.config import EnvConfig
 from uavmec.models import NetworkConfig, make_actors, make_global_critic, make_local_critic
-from uavmec.models.stacked import linear_pairs, plain_mlp_activation, stacked_mlp_forward
+from uavmec.models.stacked import (inplace_activation, linear_pairs, plain_mlp_activation,
+                                   stacked_mlp_forward)
 from uavmec.objectives.common import (
     TwoGroupLoss,
     _next,
@@ -188,6 +189,7 @@ class FRLLoss(TwoGroupLoss):
         # Row-major products h·Wᵀ on the contiguous rows: the critic is detached here (no
         # weight gradient to keep contiguous), and the rows' layout then holds through the
         # activations and their backward.
+        act = inplace_activation(act)  # h is each product's fresh output
         for w, b in layers[1:]:
             h = torch.addmm(b, act(h), w.t())
         return h.reshape(n, m + 1)
