@@ -159,6 +159,8 @@ def test_functional_networks_equal_the_modules(algo):
         # the loss's call takes the functional path and gives the same
         torch.testing.assert_close(loss._call(name, loss.detached_leaves(name), *inputs),
                                    got.detach(), rtol=1e-6, atol=1e-6)
+        with pytest.raises(ValueError, match="parameters given"):
+            loss._call(name, loss.detached_leaves(name)[:-2], *inputs)
 
 
 def test_no_functional_form_where_the_network_is_not_plain():

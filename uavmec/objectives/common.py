@@ -225,7 +225,9 @@ class TwoGroupLoss(LossModule):
         call runs it as it is; other parameters (targets, detached copies) are put in its
         parameter slots for the call and the online ones put back after. Both are what
         ``params.to_module(module)`` does, without its per-call traversal of the module
-        tree (``docs/performance.md``, "Learner speed").
+        tree (``docs/performance.md``, "Learner speed"). A plain ``StackedMLP`` network (or
+        ``tanh`` of one) is not called as a module at all: :meth:`_functional` computes it
+        from the leaves of ``params``.
         """
         inner, online, slots, holds_online = self._slots(name)
         fn = self._functional(name) if holds_online else None
@@ -431,9 +433,11 @@ def _functional_of(inner: nn.Module, online_leaves: list[Tensor]):
     if len(params) != len(online_leaves) or any(p is not q for p, q in zip(params,
                                                                            online_leaves)):
         return None
-    n, act = body.n_agents, inplace_activation(body.activation)
+    n, act, n_leaves = body.n_agents, inplace_activation(body.activation), len(params)
 
     def fn(leaves: list[Tensor], *inputs: Tensor) -> Tensor:
+        if len(leaves) != n_leaves:
+            raise ValueError(f"{len(leaves)} parameters given, the network has {n_leaves}")
         out = stacked_apply(list(zip(leaves[0::2], leaves[1::2])), inputs, n, act)
         return out if head is None else head(out)
 
