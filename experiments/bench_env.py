@@ -228,7 +228,9 @@ def main() -> None:
     p.add_argument("--batches", type=int, nargs="*", default=list(BATCHES))
     p.add_argument("--single", type=int, default=None, help=argparse.SUPPRESS)
     p.add_argument("--mode", default="eager", choices=MODES, help=argparse.SUPPRESS)
-    p.add_argument("--obs-dtype", default="float32", choices=("float32", "float16", "bfloat16"),
+    from uavmec.env.two_hop import OBS_DTYPES
+
+    p.add_argument("--obs-dtype", default="float32", choices=tuple(OBS_DTYPES),
                    help="make_env's obs_dtype for the batched modes (observations and state)")
     p.add_argument("--out", default="results/bench_env.json")
     a = p.parse_args()

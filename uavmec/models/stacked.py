@@ -104,18 +104,19 @@ class StackedMLP(nn.Module):
         self.n_agents = n_agents
         self.n_in = n_in
         self.n_out = n_out
-        # The layer sequence, resolved once: per linear layer, (its parameter dict, the
-        # LayerNorm after it or None, whether the activation follows). The dicts, not the
-        # tensors: a loss swaps other parameters into the same slots for a call
-        # (``TwoGroupLoss._call``), so the tensors are read at every call.
+        # The layer sequence, resolved once: per linear layer, its parameter dict and the
+        # LayerNorm after it (or None). The dicts, not the tensors: a loss swaps other
+        # parameters into the same slots for a call (``TwoGroupLoss._call``), so the tensors
+        # are read at every call.
         plan: list[list] = []
-        for i, layer in enumerate(layers):
+        for layer in layers:
             if isinstance(layer, StackedLinear):
-                plan.append([layer._parameters, None, i < len(layers) - 1])
+                plan.append([layer._parameters, None])
             else:
                 plan[-1][1] = layer
-        self._plan = [tuple(step) for step in plan]
-        self._plain = all(norm is None for _, norm, _ in self._plan)
+        self._linear_params = [params for params, _ in plan]
+        self._norms = [norm for _, norm in plan]
+        self._plain = all(norm is None for norm in self._norms)
 
     def last_layer(self) -> list[nn.Parameter]:
         """Weight and bias of the output layer (zeroed by a residual policy)."""
@@ -128,23 +129,14 @@ class StackedMLP(nn.Module):
             if x.ndim < 2 or x.shape[-2] != n:
                 raise ValueError(f"StackedMLP expected input with shape[-2]={n} "
                                  f"agents, got {tuple(x.shape)}")
-        act = inplace_activation(self.activation)
-        if self.plain:
-            return stacked_apply([(p["weight"], p["bias"]) for p, _, _ in self._plan], inputs,
-                                 n, act)
-        h = agent_leading(inputs, n)
-        for params, norm, activate in self._plan:
-            h = torch.baddbmm(params["bias"].unsqueeze(-2), h, params["weight"])
-            if norm is not None:
-                h = norm(h)
-            if activate:
-                h = act(h)
-        return h.transpose(0, 1).reshape(*inputs[0].shape[:-2], n, h.shape[-1])
+        layers = [(p["weight"], p["bias"]) for p in self._linear_params]
+        return stacked_apply(layers, inputs, n, inplace_activation(self.activation),
+                             norms=None if self._plain else self._norms)
 
     @property
     def plain(self) -> bool:
         """No LayerNorm: the network is :func:`stacked_apply` of its ``(weight, bias)``
-        pairs, in :meth:`parameters` order."""
+        pairs alone, in :meth:`parameters` order."""
         return self._plain
 
 
@@ -161,12 +153,14 @@ def agent_leading(inputs: Sequence[Tensor], n_agents: int) -> Tensor:
 
 
 def stacked_apply(layers: Sequence[tuple[Tensor, Tensor]], inputs: Sequence[Tensor],
-                  n_agents: int, activation) -> Tensor:
-    """A plain :class:`StackedMLP` (no LayerNorm) as a function of its parameters.
+                  n_agents: int, activation,
+                  norms: Sequence[nn.Module | None] | None = None) -> Tensor:
+    """A :class:`StackedMLP` as a function of its parameters.
 
     ``layers``: ``[(weight [n, in, out], bias [n, out]), …]``; ``inputs``: ``[*, n, in_i]``,
     concatenated on the last dim; ``activation``: a callable applied after every hidden
-    layer (:func:`inplace_activation` of the network's). Returns ``[*, n, out]``.
+    layer (:func:`inplace_activation` of the network's); ``norms``: the LayerNorm after each
+    linear layer, or None (per layer, or for all). Returns ``[*, n, out]``.
 
     ``h ← h·W + b`` per layer, W the dense ``[n, in, out]`` block: no transposed operand,
     and W's gradient ``hᵀ·g`` comes out in W's own layout. A loss calls it with target or
@@ -176,6 +170,8 @@ def stacked_apply(layers: Sequence[tuple[Tensor, Tensor]], inputs: Sequence[Tens
     last = len(layers) - 1
     for i, (w, b) in enumerate(layers):
         h = torch.baddbmm(b.unsqueeze(-2), h, w)
+        if norms is not None and norms[i] is not None:
+            h = norms[i](h)
         if i < last:
             h = activation(h)
     return h.transpose(0, 1).reshape(*inputs[0].shape[:-2], n_agents, h.shape[-1])

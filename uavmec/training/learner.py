@@ -294,7 +294,7 @@ def _transpose_optimizer_state(optim: torch.optim.Optimizer, state: Mapping[str,
     """``state`` (an ``optim.state_dict()`` of the ``[n, out, in]`` layout) with the moment
     tensors of the parameters in ``weights`` transposed to ``[n, in, out]``."""
     params = [p for group in optim.param_groups for p in group["params"]]
-    index = {i for i, p in enumerate(params) if any(p is w for w in weights)}
+    index = {i for i, p in enumerate(params) if p in weights}   # tensors hash by identity
     moved = {}
     for i, entry in state["state"].items():
         if int(i) in index:
