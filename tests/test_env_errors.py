@@ -45,15 +45,25 @@ def test_wrong_action_shape_is_refused():
         env.step(td)
 
 
-def test_nan_action_is_refused():
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf")])
+@pytest.mark.parametrize("group", ["uav", "bs"])
+def test_non_finite_action_is_refused(value, group):
     env = make_env(batch_size=(2,), seed=0)
     td = env.reset()
     td["uav", "action"] = torch.zeros(2, 5, 22)
-    bad = torch.zeros(2, 1, 20)
-    bad[1, 0, 3] = float("nan")
-    td["bs", "action"] = bad
-    with pytest.raises(ValueError, match="NaN"):
+    td["bs", "action"] = torch.zeros(2, 1, 20)
+    td[group, "action"][1, 0, 3] = value
+    with pytest.raises(ValueError, match=rf"\('{group}', 'action'\) contains NaN"):
         env.step(td)
+
+
+def test_huge_finite_action_is_accepted():
+    """The finiteness check must not confuse large finite values with infinities."""
+    env = make_env(batch_size=(2,), seed=0)
+    td = env.reset()
+    td["uav", "action"] = torch.full((2, 5, 22), 3e38)
+    td["bs", "action"] = torch.full((2, 1, 20), -3e38)
+    env.step(td)
 
 
 def test_step_before_reset_is_refused():

@@ -113,3 +113,22 @@ def test_compile_slot_matches_eager_100_slots(needs_compile):
     fast = make_env(batch_size=(4,), seed=11, compile_slot=True)
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105)):
         assert_same_step(a, b, t, obs_atol=1e-5)
+
+
+def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_compile):
+    """A scenario far from the default (relay-only, OFDMA, K = 9, F = 2, L = 4, team
+    reward, shaping), batch (3,): the batch-last fast slot gives the eager values over
+    105 slots and compiles once (its inputs are laid out batch-last before every call,
+    so the auto-reset's new state does not change the strides it sees)."""
+    from torch._dynamo.utils import counters
+
+    cfg = {"uav_compute": False, "noma_users": 1, "num_devices": 9, "hop1_subcarriers": 2,
+           "hop2_subcarriers": 4, "uav_reward": "team", "shaping": "coverage"}
+    eager = make_env(batch_size=(3,), seed=5, **cfg)
+    fast = make_env(batch_size=(3,), seed=5, compile_slot=True, **cfg)
+    graphs = None
+    for t, (a, b) in enumerate(rollout_pair(eager, fast, 105, seed=2)):
+        assert_same_step(a, b, t, obs_atol=1e-5)
+        if t == 0:
+            graphs = counters["stats"]["unique_graphs"]
+    assert counters["stats"]["unique_graphs"] == graphs, "the fast slot recompiled"

@@ -15,6 +15,7 @@ from torch import Tensor
 from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from uavmec.env.batch_last import BatchLastSlot, batch_last_layout, batch_last_memory
 from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
 from uavmec.env.observations import backlogs, bs_observation, global_state, uav_observation
 from uavmec.env.shaping import shaping_reward
@@ -110,8 +111,11 @@ class TwoHopAoIEnv(EnvBase):
         self._info: dict[str, Tensor] | None = None
         self._compiled = compile_slot
         self._ranking = "pairwise" if compile_slot else "sort"
-        self._transition_fn = (torch.compile(self._transition, dynamic=False, fullgraph=True)
-                               if compile_slot else self._transition)
+        self._transition_fn = self._transition
+        if compile_slot:  # the batch-last transcription of the slot, compiled
+            self._fast_slot = BatchLastSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype,
+                                            compile=True)
+            self._transition_fn = self._fast_transition
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:
@@ -278,7 +282,9 @@ class TwoHopAoIEnv(EnvBase):
             raise ValueError(f"('bs', 'action') must have shape {list(want_b)} "
                              f"[*batch, 1, M·L + M], got {list(bs_a.shape)}")
         for name, a in (("('uav', 'action')", uav_a), ("('bs', 'action')", bs_a)):
-            if not bool(torch.isfinite(a).all()):
+            # min and max are finite iff every entry is (NaN propagates): one pass, no
+            # bool tensor (6x faster than isfinite(a).all() at B = 4096)
+            if a.numel() and not bool(torch.isfinite(torch.stack(torch.aminmax(a))).all()):
                 raise ValueError(f"{name} contains NaN or infinite values")
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -497,12 +503,12 @@ class TwoHopAoIEnv(EnvBase):
     def _transition(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
                     randomness: tuple[Tensor, Tensor]
                     ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
-        """One slot and its observation: the pure function ``compile_slot=True`` compiles.
+        """One slot and its observation, the eager mode's (a pure function of its inputs).
 
-        Eager, the hop-1 rates and coverage at the new positions, computed by the
-        slot, are reused by the UAV observation (11 % faster at B = 4096); compiled,
-        recomputing them inside the fused graph measured faster (147k vs 130k
-        env-steps/s), so they are dropped and recomputed.
+        The hop-1 rates and coverage at the new positions, computed by the slot, are
+        reused by the UAV observation (11 % faster at B = 4096). ``compile_slot=True``
+        runs :meth:`_fast_transition` instead, the same values from a batch-last
+        transcription (:mod:`uavmec.env.batch_last`).
         """
         state, info = self.simulate_slot(s, uav_a, bs_a, randomness)
         reuse = {"hop1_bits": info.pop("_hop1_bits"), "covered": info.pop("_covered")}
@@ -518,6 +524,19 @@ class TwoHopAoIEnv(EnvBase):
             flat["bs.reward"] = flat["bs.reward"] + f[..., None, None]
         flat["truncated"] = (state.t >= c.episode_slots).unsqueeze(-1)
         return state, info, flat
+
+    def _fast_transition(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
+                         randomness: tuple[Tensor, Tensor]
+                         ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
+        """``compile_slot=True``'s :meth:`_transition`: :class:`~uavmec.env.batch_last.BatchLastSlot`.
+
+        Its inputs are stored batch-last first (the state only when a reset or a
+        load changed its layout), so that the compiled slot reads contiguous rows
+        of environments and always sees the same strides (no recompilation).
+        """
+        return self._fast_slot(batch_last_memory(s), batch_last_layout(uav_a, 2),
+                               batch_last_layout(bs_a, 2),
+                               tuple(batch_last_layout(x, 2) for x in randomness))
 
     @staticmethod
     def _split_groups(flat: dict[str, Tensor]) -> tuple[dict[str, dict[str, Tensor]],
