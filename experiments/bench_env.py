@@ -8,7 +8,10 @@ are its own):
 * ``facade`` / ``facade_compiled``: one env behind the Gymnasium facade
   (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``;
 * ``interleaved``: eager and ``compile_slot`` at B=4096 in one process, timed windows
-  alternated, so that their ratio does not depend on the load drifting between runs.
+  alternated, so that their ratio does not depend on the load drifting between runs;
+* ``layouts``: ``compile_slot`` at B=4096 with the batch-first compiled slot (what
+  runs below ``BATCH_LAST_MIN_ENVS`` envs) and with the batch-last one
+  (:mod:`uavmec.env.batch_last`, the default at this size), alternated likewise.
 
 The batched modes step the default scenario (K=15, M=5) with uniform random actions
 drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
@@ -26,7 +29,8 @@ measures the machine's copy bandwidth (``dst.copy_(src)``, read + write bytes pe
 second, at the size of one B=4096 step's traffic and at 512 MB), so the distance
 of a rate to the bandwidth limit is a number.
 
-Usage: ``python experiments/bench_env.py [--modes eager compile_slot facade facade_compiled]
+Usage: ``python experiments/bench_env.py [--modes eager compile_slot facade facade_compiled
+interleaved layouts]
 [--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 1] [--obs-dtype float32]
 [--out results/bench_env.json]``; ``--obs-dtype float16|bfloat16`` steps the batched modes
 with low-precision observations (``make_env(obs_dtype=...)``).
@@ -47,7 +51,7 @@ import time
 from pathlib import Path
 
 BATCHES = (1, 64, 1024, 4096)
-MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved")
+MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "layouts")
 BATCHED = ("eager", "compile_slot")
 
 
@@ -79,14 +83,26 @@ def interface_bytes(env, td_out) -> int:
     return 2 * state + outputs + actions + randomness
 
 
-def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "float32"):
-    """``(env, step, warm-up seconds, bytes per step)`` for a batched mode, warmed up."""
+def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "float32",
+                     batch_last_min_envs: int | None = None):
+    """``(env, step, warm-up seconds, bytes per step)`` for a batched mode, warmed up.
+
+    ``batch_last_min_envs`` overrides ``uavmec.env.two_hop.BATCH_LAST_MIN_ENVS`` for
+    this env (which compiled slot ``compile_slot`` builds).
+    """
     import torch
 
     from uavmec import make_env
+    from uavmec.env import two_hop
 
-    env = make_env(batch_size=(batch,), seed=0, device=device,
-                   compile_slot=(mode == "compile_slot"), obs_dtype=obs_dtype)
+    default = two_hop.BATCH_LAST_MIN_ENVS
+    if batch_last_min_envs is not None:
+        two_hop.BATCH_LAST_MIN_ENVS = batch_last_min_envs
+    try:
+        env = make_env(batch_size=(batch,), seed=0, device=device,
+                       compile_slot=(mode == "compile_slot"), obs_dtype=obs_dtype)
+    finally:
+        two_hop.BATCH_LAST_MIN_ENVS = default
     cfg = env.cfg
     gen = torch.Generator(device=device).manual_seed(0)
     td = env.reset()
@@ -137,6 +153,24 @@ def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int
               for ea, co in zip(wins["eager"], wins["compile_slot"])]
     return {**out, "compiled_over_eager_per_pair": ratios,
             "compiled_over_eager": statistics.median(ratios)}
+
+
+def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
+    """``compile_slot`` with the batch-first and the batch-last compiled slot, one process,
+    windows alternated (docs/performance.md)."""
+    steppers = {"batch_first": _batched_stepper(batch, mode="compile_slot", device=device,
+                                                batch_last_min_envs=batch + 1)[1],
+                "batch_last": _batched_stepper(batch, mode="compile_slot", device=device,
+                                               batch_last_min_envs=1)[1]}
+    wins: dict[str, list[dict]] = {name: [] for name in steppers}
+    for _ in range(repeats):
+        for name, step in steppers.items():
+            wins[name] += _windows(step, seconds=seconds, repeats=1, check_every=1)
+    out = {name: _summary(w, batch) for name, w in wins.items()}
+    ratios = [(f["wall_s"] / f["steps"]) / (b["wall_s"] / b["steps"])
+              for f, b in zip(wins["batch_first"], wins["batch_last"])]
+    return {**out, "batch_last_over_batch_first_per_pair": ratios,
+            "batch_last_over_batch_first": statistics.median(ratios)}
 
 
 def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
@@ -204,6 +238,8 @@ def single(a: argparse.Namespace) -> dict:
     if a.mode == "interleaved":
         row = measure_interleaved(a.single, device=a.device, seconds=a.seconds,
                                   repeats=a.repeats)
+    elif a.mode == "layouts":
+        row = measure_layouts(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode in BATCHED:
         row = measure_batched(a.single, mode=a.mode, device=a.device, seconds=a.seconds,
                               repeats=a.repeats, obs_dtype=a.obs_dtype)
@@ -243,7 +279,8 @@ def main() -> None:
     command = " ".join(shlex.quote(x) for x in [Path(sys.executable).name, *sys.argv])
     rows = []
     for mode in a.modes:
-        batches = a.batches if mode in BATCHED else [4096] if mode == "interleaved" else [1]
+        batches = (a.batches if mode in BATCHED else [4096] if mode in ("interleaved", "layouts")
+                   else [1])
         for b in batches:
             cmd = [sys.executable, __file__, "--single", str(b), "--mode", mode, "--device",
                    a.device, "--seconds", str(a.seconds), "--repeats", str(a.repeats),
@@ -254,6 +291,13 @@ def main() -> None:
                 continue
             r = json.loads(res.stdout.strip().splitlines()[-1])
             rows.append(r)
+            if mode == "layouts":
+                print(f"layouts          B={b:5d}  batch-first "
+                      f"{r['batch_first']['env_steps_per_s']:10,.0f}, batch-last "
+                      f"{r['batch_last']['env_steps_per_s']:10,.0f} env-steps/s: batch-last/first "
+                      f"{r['batch_last_over_batch_first']:.2f}x (median of pairs)  "
+                      f"load {r['loadavg_before'][0]:.2f}", flush=True)
+                continue
             if mode == "interleaved":
                 print(f"interleaved      B={b:5d}  eager {r['eager']['env_steps_per_s']:10,.0f}, "
                       f"compile_slot {r['compile_slot']['env_steps_per_s']:10,.0f} env-steps/s: "

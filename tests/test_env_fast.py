@@ -17,6 +17,7 @@ import pytest
 import torch
 
 from uavmec import make_env
+from uavmec.env import two_hop
 from uavmec.env.config import ConfigError
 from uavmec.physics import allocate_subcarriers, hop1_match
 
@@ -107,15 +108,20 @@ def test_step_tensors_equals_step():
 
 
 # ------------------------------------------------------------------ compiled
-def test_compile_slot_matches_eager_100_slots(needs_compile):
-    """Identical AoI, flags and rewards over 100+ slots (an auto-reset included)."""
+@pytest.mark.parametrize("batch_last", [False, True], ids=["batch-first", "batch-last"])
+def test_compile_slot_matches_eager_100_slots(needs_compile, monkeypatch, batch_last):
+    """Identical AoI, flags and rewards over 100+ slots (an auto-reset included), with
+    either compiled slot (4 envs take the batch-first one unless the threshold is 1)."""
+    monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1 if batch_last else 64)
     eager = make_env(batch_size=(4,), seed=11)
     fast = make_env(batch_size=(4,), seed=11, compile_slot=True)
+    assert fast.batch_last is batch_last
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105)):
         assert_same_step(a, b, t, obs_atol=1e-5)
 
 
-def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_compile):
+def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_compile,
+                                                                       monkeypatch):
     """A scenario far from the default (relay-only, OFDMA, K = 9, F = 2, L = 4, team
     reward, shaping), batch (3,): the batch-last fast slot gives the eager values over
     105 slots and compiles once (its inputs are laid out batch-last before every call,
@@ -124,8 +130,10 @@ def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_com
 
     cfg = {"uav_compute": False, "noma_users": 1, "num_devices": 9, "hop1_subcarriers": 2,
            "hop2_subcarriers": 4, "uav_reward": "team", "shaping": "coverage"}
+    monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1)
     eager = make_env(batch_size=(3,), seed=5, **cfg)
     fast = make_env(batch_size=(3,), seed=5, compile_slot=True, **cfg)
+    assert fast.batch_last
     graphs = None
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105, seed=2)):
         assert_same_step(a, b, t, obs_atol=1e-5)

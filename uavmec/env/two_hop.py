@@ -26,6 +26,11 @@ from uavmec.physics import (allocate_subcarriers, bs_cpu_shares, channel_gain, f
                             nearest_uav, sic_interference, split_power, uav_bs_distance)
 
 INFO_KEYS = ("aoi_uav", "aoi_bs", "delivered", "uav_pos", "collisions")
+BATCH_LAST_MIN_ENVS = 64
+"""From this many envs, ``compile_slot=True`` compiles the batch-last slot
+(:mod:`uavmec.env.batch_last`: 1.47x the batch-first compiled slot at B = 4096, 1.05x
+at B = 64); below, the batch-first slot, whose fewer per-call layout steps make it
+faster at B = 1 (1.3x). Measured in docs/performance.md."""
 OBSERVATION_KEYS = ("uav.observation", "bs.observation", "state")
 """The flat keys (:meth:`TwoHopAoIEnv.step_tensors`) that ``obs_dtype`` applies to."""
 OBS_DTYPES: dict[str, torch.dtype] = {"float32": torch.float32, "float16": torch.float16,
@@ -62,9 +67,11 @@ class TwoHopAoIEnv(EnvBase):
             :meth:`step_tensors`), with the hop-1/hop-2 rankings done by pairwise
             counts instead of sorts so that it fuses into one graph without
             ``aten.sort`` fallbacks, and the output TensorDict built without
-            per-step checks. Same AoI, rewards and observations as eager
-            (``tests/test_env_fast.py``); the first step pays the compilation (a
-            C compiler is needed on CPU). Not named ``compile``: TorchRL's EnvBase
+            per-step checks. From :data:`BATCH_LAST_MIN_ENVS` envs the compiled
+            slot is the batch-last transcription (:mod:`uavmec.env.batch_last`),
+            which vectorises over the environments. Same AoI, rewards and
+            observations as eager (``tests/test_env_fast.py``); the first step pays
+            the compilation (a C compiler is needed on CPU). Not named ``compile``: TorchRL's EnvBase
             takes that keyword to compile the whole ``step_and_maybe_reset``,
             TensorDict plumbing included.
         obs_dtype: floating dtype of the observations and the global state
@@ -112,10 +119,14 @@ class TwoHopAoIEnv(EnvBase):
         self._compiled = compile_slot
         self._ranking = "pairwise" if compile_slot else "sort"
         self._transition_fn = self._transition
-        if compile_slot:  # the batch-last transcription of the slot, compiled
+        self.batch_last = compile_slot and self.batch_size.numel() >= BATCH_LAST_MIN_ENVS
+        if self.batch_last:  # the batch-last transcription of the slot, compiled
             self._fast_slot = BatchLastSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype,
                                             compile=True)
             self._transition_fn = self._fast_transition
+        elif compile_slot:  # few envs: this slot, compiled (less per-call work)
+            self._transition_fn = torch.compile(self._transition, dynamic=False,
+                                                fullgraph=True)
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:
@@ -503,12 +514,15 @@ class TwoHopAoIEnv(EnvBase):
     def _transition(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
                     randomness: tuple[Tensor, Tensor]
                     ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
-        """One slot and its observation, the eager mode's (a pure function of its inputs).
+        """One slot and its observation: a pure function of its inputs.
 
-        The hop-1 rates and coverage at the new positions, computed by the slot, are
-        reused by the UAV observation (11 % faster at B = 4096). ``compile_slot=True``
-        runs :meth:`_fast_transition` instead, the same values from a batch-last
-        transcription (:mod:`uavmec.env.batch_last`).
+        Eager, the hop-1 rates and coverage at the new positions, computed by the
+        slot, are reused by the UAV observation (11 % faster at B = 4096); compiled
+        (``compile_slot=True`` with fewer than :data:`BATCH_LAST_MIN_ENVS` envs),
+        recomputing them inside the fused graph measured faster, so they are dropped
+        and recomputed. From :data:`BATCH_LAST_MIN_ENVS` envs ``compile_slot=True``
+        runs :meth:`_fast_transition` instead: the same values from the batch-last
+        transcription of :mod:`uavmec.env.batch_last`.
         """
         state, info = self.simulate_slot(s, uav_a, bs_a, randomness)
         reuse = {"hop1_bits": info.pop("_hop1_bits"), "covered": info.pop("_covered")}
