@@ -9,9 +9,10 @@ are its own):
   (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``;
 * ``interleaved``: eager and ``compile_slot`` at B=4096 in one process, timed windows
   alternated, so that their ratio does not depend on the load drifting between runs;
-* ``layouts``: ``compile_slot`` at B=4096 with the batch-first compiled slot (what
-  runs below ``BATCH_LAST_MIN_ENVS`` envs) and with the batch-last one
-  (:mod:`uavmec.env.batch_last`, the default at this size), alternated likewise.
+* ``layouts``: ``compile_slot`` at each B with the batch-first compiled slot (what runs
+  below ``BATCH_LAST_MIN_ENVS`` envs) and with the batch-last one
+  (:mod:`uavmec.env.batch_last`, what runs from there), alternated likewise: where the
+  threshold should sit.
 
 The batched modes step the default scenario (K=15, M=5) with uniform random actions
 drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
@@ -165,7 +166,8 @@ def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) ->
     wins: dict[str, list[dict]] = {name: [] for name in steppers}
     for _ in range(repeats):
         for name, step in steppers.items():
-            wins[name] += _windows(step, seconds=seconds, repeats=1, check_every=1)
+            wins[name] += _windows(step, seconds=seconds, repeats=1,
+                                   check_every=1 if batch >= 1024 else 10)
     out = {name: _summary(w, batch) for name, w in wins.items()}
     ratios = [(f["wall_s"] / f["steps"]) / (b["wall_s"] / b["steps"])
               for f, b in zip(wins["batch_first"], wins["batch_last"])]
@@ -279,7 +281,7 @@ def main() -> None:
     command = " ".join(shlex.quote(x) for x in [Path(sys.executable).name, *sys.argv])
     rows = []
     for mode in a.modes:
-        batches = (a.batches if mode in BATCHED else [4096] if mode in ("interleaved", "layouts")
+        batches = (a.batches if mode in (*BATCHED, "layouts") else [4096] if mode == "interleaved"
                    else [1])
         for b in batches:
             cmd = [sys.executable, __file__, "--single", str(b), "--mode", mode, "--device",

@@ -8,9 +8,12 @@ masked) with scalar code between them: the step was compute-bound at 5 % of the
 machine's memory bandwidth (docs/performance.md). Here every per-environment quantity
 is ``[M, K, N]``, ``[K, N]``, ``[M, L, N]`` … with the N flattened environments the
 contiguous, vectorised dimension; positions are split into their x and y components.
-The inputs are transposed in and every output transposed back, inside the one compiled
-graph, so the env's state, actions, randomness and outputs keep the batch-first layout
-and the same values.
+The env lays the state, actions and slot randomness out batch-last (same shapes,
+other strides) before the compiled call, and the graph writes every output back in
+the batch-first layout, so users see the tensors and values of the eager env. Masks
+are float 0/1 tensors, not bool: the compiler's CPU code stores a bool tensor ≈ 80×
+slower than a float one. Measured: the compiled slot 35.8 vs 64.1 ms per B = 4096
+step, the fast mode 1.35–1.47× the batch-first compiled slot (docs/performance.md).
 
 This is a second implementation of the slot: ``tests/test_env_batch_last.py`` holds it
 equal to the batch-first one (eager, every scenario family of the sweeps: K, F, L,
@@ -80,10 +83,11 @@ def _ids(n: int, like: Tensor, dims: int) -> Tensor:
 # Masks are float 0/1 tensors, combined by * (and), maximum (or), 1 − x (not), amax
 # (any): a bool tensor that the compiler stores to memory costs ≈ 25 ns per element on
 # this project's CPU (torch 2.13 inductor; a float store ≈ 0.3 ns), see
-# docs/performance.md. A comparison is turned into a float mask where it is made.
-def mask(condition: Tensor, like: Tensor) -> Tensor:
-    """A comparison as a float 0/1 mask of ``like``'s dtype."""
-    return condition.to(like.dtype)
+# docs/performance.md. A comparison is turned into a float mask where it is made;
+# comparisons that feed one expression only stay bool (they are never stored).
+def mask(condition: Tensor, dtype: torch.dtype) -> Tensor:
+    """A comparison as a float 0/1 mask."""
+    return condition.to(dtype)
 
 
 def pick(cond: Tensor, a: Tensor | float, b: Tensor | float) -> Tensor:
@@ -111,7 +115,7 @@ def move_uavs(ux: Tensor, uy: Tensor, mx: Tensor, my: Tensor, *, max_step: float
     blocked = torch.zeros_like(ux)
     x, y = px, py
     for _ in range(num_uavs):
-        close = mask(horizontal_distance(x, y, x, y) < min_separation, ux)
+        close = mask(horizontal_distance(x, y, x, y) < min_separation, ux.dtype)
         blocked = torch.maximum(blocked, (close * other).amax(1))
         x, y = pick(blocked, ux, px), pick(blocked, uy, py)
     return x, y, blocked
@@ -137,7 +141,7 @@ def hop1_match(score: Tensor, eligible: Tensor, *, num_subcarriers: int) -> Tens
     k_ids = torch.arange(score.shape[1], device=score.device)
     j_first = (k_ids.reshape(-1, 1) < k_ids.reshape(1, -1)).unsqueeze(-1)  # [j, k, 1]: j < k
     before = (s_j > s_k) | ((s_j == s_k) & ((m_j < m_k) | ((m_j == m_k) & j_first)))
-    rank = mask(before, score).sum(dim=0)
+    rank = mask(before, score.dtype).sum(dim=0)
     return torch.where((has_pair > 0) & (rank < num_subcarriers), best_uav,
                        torch.full_like(best_uav, -1))
 
@@ -150,8 +154,8 @@ def allocate_subcarriers(score: Tensor, holders: Tensor, *, noma_users: int) -> 
     s_j, s_m = masked.unsqueeze(1), masked.unsqueeze(0)  # [j, m, L, N]
     m_ids = torch.arange(score.shape[0], device=score.device)
     lower = (m_ids.reshape(-1, 1) < m_ids.reshape(1, -1))[..., None, None]  # [j, m]: j < m
-    rank = mask((s_j > s_m) | ((s_j == s_m) & lower), score).sum(dim=0)
-    return held * mask(rank < noma_users, score)
+    rank = mask((s_j > s_m) | ((s_j == s_m) & lower), score.dtype).sum(dim=0)
+    return held * mask(rank < noma_users, score.dtype)
 
 
 def split_power(total: Tensor, weights: Tensor, alloc: Tensor) -> Tensor:
@@ -169,7 +173,7 @@ def sic_interference(gain: Tensor, power: Tensor, alloc: Tensor) -> Tensor:
     m_ids = torch.arange(gain.shape[0], device=gain.device)
     g_i, g_j = gain.unsqueeze(1), gain.unsqueeze(0)  # [m, j, L, N]
     higher = (m_ids.reshape(1, -1) > m_ids.reshape(-1, 1))[..., None, None]  # [m, j]: j > m
-    weaker = mask((g_j < g_i) | ((g_j == g_i) & higher), gain)
+    weaker = mask((g_j < g_i) | ((g_j == g_i) & higher), gain.dtype)
     received = pick(alloc, gain * power, 0.0).unsqueeze(0)
     return (weaker * received).sum(dim=1)
 
@@ -189,7 +193,7 @@ def fifo_service(remaining: Tensor, server: Tensor, order_key: Tensor, capacity:
     same = ((server.unsqueeze(1) == server.unsqueeze(0)) & queued.unsqueeze(1)
             & queued.unsqueeze(0))
     ahead = same & (order_key.unsqueeze(1) < order_key.unsqueeze(0))  # [j, k, N]: j before k
-    work_ahead = (mask(ahead, remaining) * remaining.unsqueeze(1)).sum(dim=0)
+    work_ahead = (mask(ahead, remaining.dtype) * remaining.unsqueeze(1)).sum(dim=0)
     served = torch.minimum((capacity - work_ahead).clamp_min(0.0), remaining)
     return torch.where(queued, served, torch.zeros_like(served))
 
@@ -205,7 +209,7 @@ def bs_cpu_shares(weights: Tensor, busy: Tensor) -> Tensor:
 
 def per_uav_sum(values: Tensor, owner: Tensor, stage_mask: Tensor, num_uavs: int) -> Tensor:
     """Σ_k values where ``stage_mask``, grouped by owner UAV: ``[K, N] → [M, N]``."""
-    one_hot = mask(owner.unsqueeze(0) == _ids(num_uavs, owner, 2), values)
+    one_hot = mask(owner.unsqueeze(0) == _ids(num_uavs, owner, 2), values.dtype)
     return (one_hot * stage_mask.unsqueeze(0)).mul(values.unsqueeze(0)).sum(1)
 
 
@@ -275,7 +279,7 @@ class BatchLastSlot:
         m, k, l_ = c.num_uavs, c.num_devices, c.hop2_subcarriers
         uav_a = uav_a.clamp(-1.0, 1.0)  # [M, A, N]
         bs_a = bs_a.clamp(-1.0, 1.0)  # [1, A_BS, N]
-        f32 = uav_a
+        f32 = uav_a.dtype
         uav_score = uav_a[:, 2:2 + k]
         power_frac = (uav_a[:, 2 + k] + 1.0) / 2.0
         weights = (uav_a[:, 3 + k:3 + k + l_] + 1.0) / 2.0
@@ -406,7 +410,7 @@ class BatchLastSlot:
         c = self.cfg
         m, k = c.num_uavs, c.num_devices
         dtype = s["uav_xy"].dtype
-        f32 = s["uav_xy"]
+        f32 = s["uav_xy"].dtype
         n_env = s["t"].shape[0]
         t = s["t"].to(dtype).unsqueeze(0)
         aoi_uav = t - s["upload_gen"].to(dtype)  # [K, N]
@@ -474,7 +478,7 @@ class BatchLastSlot:
             mean = all_mean
         else:
             near = dist1.argmin(dim=0)  # [K, N], ties to the lowest UAV index
-            member = mask(near.unsqueeze(0) == _ids(c.num_uavs, near, 2), aoi_uav)
+            member = mask(near.unsqueeze(0) == _ids(c.num_uavs, near, 2), aoi_uav.dtype)
             count = member.sum(1)
             own_mean = (member * aoi_uav.unsqueeze(0)).sum(1) / count.clamp_min(1.0)
             mean = torch.where(count > 0, own_mean, all_mean)
