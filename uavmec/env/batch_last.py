@@ -28,7 +28,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
+from uavmec.env.config import FINISH_TOL, KB_BITS, EnvConfig
 from uavmec.env.observations import hop1_rate_ref, hop2_log_ref
 from uavmec.env.state import (STAGE_BS_COMPUTE, STAGE_FORWARD, STAGE_UAV_COMPUTE, STAGE_UPLOAD,
                               EnvState)
@@ -42,7 +42,8 @@ STATE_FEATURE_DIMS: dict[str, int] = {
 
 # ------------------------------------------------------------------ layout
 def to_batch_last(x: Tensor, feature_dims: int) -> Tensor:
-    """``[*B, *F] -> [*F, N]``, N = prod(B) (a transposed view; no copy eager)."""
+    """``[*B, *F] -> [*F, N]``, N = prod(B): a transposed view (a copy only if the batch
+    dims of ``x`` cannot be merged without one)."""
     flat = x.reshape(-1, *x.shape[x.dim() - feature_dims:])
     return flat.permute(*range(1, feature_dims + 1), 0)
 
@@ -231,9 +232,6 @@ class BatchLastSlot:
 
     def __init__(self, cfg: EnvConfig, *, bs_xy: tuple[float, float],
                  obs_dtype: torch.dtype, compile: bool = False) -> None:
-        if cfg.episode_slots * cfg.num_devices >= 2**24:
-            raise ConfigError("episode_slots", "the fast mode needs episode_slots × num_devices "
-                              f"< 2^24, got {cfg.episode_slots} × {cfg.num_devices}")
         self.cfg = cfg
         self.bs_xy = bs_xy
         self.obs_dtype = obs_dtype
