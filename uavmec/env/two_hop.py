@@ -71,9 +71,9 @@ class TwoHopAoIEnv(EnvBase):
             slot is the batch-last transcription (:mod:`uavmec.env.batch_last`),
             which vectorises over the environments. Same AoI, rewards and
             observations as eager (``tests/test_env_fast.py``); the first step pays
-            the compilation (a C compiler is needed on CPU). Not named ``compile``: TorchRL's EnvBase
-            takes that keyword to compile the whole ``step_and_maybe_reset``,
-            TensorDict plumbing included.
+            the compilation (a C compiler is needed on CPU). Not named
+            ``compile``: TorchRL's EnvBase takes that keyword to compile the whole
+            ``step_and_maybe_reset``, TensorDict plumbing included.
         obs_dtype: floating dtype of the observations and the global state
             (``("uav", "observation")``, ``("bs", "observation")``, ``"state"``):
             ``torch.float32`` (default), ``torch.float16`` or ``torch.bfloat16`` (or their
@@ -544,9 +544,11 @@ class TwoHopAoIEnv(EnvBase):
                          ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
         """``compile_slot=True``'s :meth:`_transition`: :class:`~uavmec.env.batch_last.BatchLastSlot`.
 
-        Its inputs are stored batch-last first (the state only when a reset or a
-        load changed its layout), so that the compiled slot reads contiguous rows
-        of environments and always sees the same strides (no recompilation).
+        Its inputs are stored batch-last first, so that the compiled slot reads
+        contiguous rows of environments and always sees the same strides (no
+        recompilation). The state's fields are copied only where they are not so
+        stored: after a reset or a load, and ``uav_vel``, which the compiled graph
+        returns inside a larger buffer (one ``[*B, M, 2]`` copy per step).
         """
         return self._fast_slot(batch_last_memory(s), batch_last_layout(uav_a, 2),
                                batch_last_layout(bs_a, 2),
