@@ -19,7 +19,7 @@ import pytest
 import torch
 
 from uavmec import make_env
-from uavmec.env.batch_last import BatchLastSlot, batch_last_memory, to_batch_first, to_batch_last
+from uavmec.env.batch_last import BatchLastSlot, to_batch_first, to_batch_last
 
 SCENARIOS = {
     "default": {},
@@ -69,7 +69,7 @@ def _rollout(overrides: dict, *, batch=(16,), steps: int = 110, obs_dtype="float
         ua, ba = _actions(env, gen)
         s, rnd = env.state, env.draw_slot_randomness()
         want_state, want_info, want_flat = env._transition(s, ua, ba, rnd)
-        got_state, got_info, got_flat = fast(batch_last_memory(s), ua, ba, rnd)
+        got_state, got_info, got_flat = fast(s, ua, ba, rnd)
         _compare(want_state.as_dict(), got_state.as_dict(), f"state step {t}", state=True)
         _compare(want_info, got_info, f"info step {t}")
         _compare(want_flat, got_flat, f"flat step {t}")

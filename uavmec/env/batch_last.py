@@ -80,6 +80,11 @@ def _ids(n: int, like: Tensor, dims: int) -> Tensor:
     return torch.arange(n, device=like.device).reshape(n, *([1] * dims))
 
 
+def one_hot(index: Tensor, n: int, dtype: torch.dtype) -> Tensor:
+    """``[n, *index.shape]`` float mask, 1 where ``index`` equals the leading position."""
+    return (index.unsqueeze(0) == _ids(n, index, index.dim())).to(dtype)
+
+
 # ------------------------------------------------------------------ masks
 # Masks are float 0/1 tensors, combined by * (and), maximum (or), 1 − x (not), amax
 # (any): a bool tensor that the compiler stores to memory costs ≈ 25 ns per element on
@@ -210,8 +215,8 @@ def bs_cpu_shares(weights: Tensor, busy: Tensor) -> Tensor:
 
 def per_uav_sum(values: Tensor, owner: Tensor, stage_mask: Tensor, num_uavs: int) -> Tensor:
     """Σ_k values where ``stage_mask``, grouped by owner UAV: ``[K, N] → [M, N]``."""
-    one_hot = mask(owner.unsqueeze(0) == _ids(num_uavs, owner, 2), values.dtype)
-    return (one_hot * stage_mask.unsqueeze(0)).mul(values.unsqueeze(0)).sum(1)
+    owned = one_hot(owner, num_uavs, values.dtype) * stage_mask.unsqueeze(0)
+    return owned.mul(values.unsqueeze(0)).sum(1)
 
 
 # ------------------------------------------------------------------ the slot
@@ -222,12 +227,16 @@ FLAG_KEYS = ("delivered", "collisions", "hop2_alloc")
 class BatchLastSlot:
     """One slot and its observation (:meth:`TwoHopAoIEnv._transition`), batch last inside.
 
-    Call with the batch-first state, actions and slot randomness; returns the
-    batch-first ``(state, info, flat)`` of ``_transition``, with the new state's
-    fields stored batch-last (:func:`batch_last_memory`). ``compile=True``
-    ``torch.compile``s the pure part, :meth:`transition`; its flags come out as
-    float masks and are made bool outside the compiled graph (bool stores are slow
-    inside it, see the masks section above).
+    Call with the batch-first state, actions and slot randomness (any strides); returns
+    the batch-first ``(state, info, flat)`` of ``_transition``. The inputs are first
+    stored batch-last (:func:`batch_last_memory`, :func:`batch_last_layout`: a no-op
+    for a field already so stored, as the state this call returns is but for
+    ``uav_vel``, which the compiled graph returns inside a larger buffer: one
+    ``[*B, M, 2]`` copy per step), so that the pure
+    part reads contiguous rows of environments and, compiled, always sees the same
+    strides (no recompilation). ``compile=True`` ``torch.compile``s the pure part,
+    :meth:`transition`; its flags come out as float masks and are made bool outside the
+    compiled graph (bool stores are slow inside it, see the masks section above).
     """
 
     def __init__(self, cfg: EnvConfig, *, bs_xy: tuple[float, float],
@@ -241,7 +250,9 @@ class BatchLastSlot:
     def __call__(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
                  randomness: tuple[Tensor, Tensor]
                  ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
-        state, info, flat = self._transition(s, uav_a, bs_a, randomness)
+        state, info, flat = self._transition(
+            batch_last_memory(s), batch_last_layout(uav_a, 2), batch_last_layout(bs_a, 2),
+            tuple(batch_last_layout(x, 2) for x in randomness))
         for key in FLAG_KEYS:
             info[key] = flat[f"info.{key}"] = info[key] > 0
         flat["truncated"] = flat["truncated"] > 0
@@ -287,7 +298,7 @@ class BatchLastSlot:
         old_x, old_y = s["uav_xy"][:, 0], s["uav_xy"][:, 1]
         dev_x, dev_y = s["dev_xy"][:, 0], s["dev_xy"][:, 1]
         stage, owner = s["stage"], s["owner"]  # [K, N] long
-        owner_hot = mask(owner.unsqueeze(0) == _ids(m, owner, 2), f32)  # [M, K, N]
+        owner_hot = one_hot(owner, m, f32)  # [M, K, N]
         in_stage = [mask(stage == i, f32) for i in range(4)]  # [K, N] each
 
         # 1. move the UAVs
@@ -416,7 +427,7 @@ class BatchLastSlot:
         stage, owner = s["stage"], s["owner"]
         uav_xy, dev_xy = s["uav_xy"], s["dev_xy"]  # [M, 2, N], [K, 2, N]
         t_frac = (s["t"].to(dtype) / c.episode_slots).unsqueeze(0)  # [1, N]
-        owner_hot = mask(owner.unsqueeze(0) == _ids(m, owner, 2), f32)
+        owner_hot = one_hot(owner, m, f32)
         stage0 = mask(stage == 0, f32)
 
         def per_uav(x: Tensor) -> Tensor:  # [F, N] shared → [M, F, N]
@@ -446,7 +457,7 @@ class BatchLastSlot:
             info["uav_backlog_cycles"] / mean_c, info["hop2_backlog_bits"] / mean_d,
             info["bs_backlog_cycles"] / mean_c, t_frac], dim=0)
         bs_obs = torch.cat([aoi_bs / c.obs_aoi_scale_slots, bs_tail], dim=0)  # [O_B, N]
-        stage_hot = mask(stage.unsqueeze(0) == _ids(4, stage, 2), f32)
+        stage_hot = one_hot(stage, 4, f32)
         state = torch.cat([
             aoi_uav / c.obs_aoi_scale_slots,
             aoi_bs / c.obs_aoi_scale_slots,
@@ -476,7 +487,7 @@ class BatchLastSlot:
             mean = all_mean
         else:
             near = dist1.argmin(dim=0)  # [K, N], ties to the lowest UAV index
-            member = mask(near.unsqueeze(0) == _ids(c.num_uavs, near, 2), aoi_uav.dtype)
+            member = one_hot(near, c.num_uavs, aoi_uav.dtype)
             count = member.sum(1)
             own_mean = (member * aoi_uav.unsqueeze(0)).sum(1) / count.clamp_min(1.0)
             mean = torch.where(count > 0, own_mean, all_mean)

@@ -15,7 +15,7 @@ from torch import Tensor
 from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from uavmec.env.batch_last import BatchLastSlot, batch_last_layout, batch_last_memory
+from uavmec.env.batch_last import BatchLastSlot
 from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
 from uavmec.env.observations import backlogs, bs_observation, global_state, uav_observation
 from uavmec.env.shaping import shaping_reward
@@ -123,7 +123,7 @@ class TwoHopAoIEnv(EnvBase):
         if self.batch_last:  # the batch-last transcription of the slot, compiled
             self._fast_slot = BatchLastSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype,
                                             compile=True)
-            self._transition_fn = self._fast_transition
+            self._transition_fn = self._fast_slot
         elif compile_slot:  # few envs: this slot, compiled (less per-call work)
             self._transition_fn = torch.compile(self._transition, dynamic=False,
                                                 fullgraph=True)
@@ -521,8 +521,8 @@ class TwoHopAoIEnv(EnvBase):
         (``compile_slot=True`` with fewer than :data:`BATCH_LAST_MIN_ENVS` envs),
         recomputing them inside the fused graph measured faster, so they are dropped
         and recomputed. From :data:`BATCH_LAST_MIN_ENVS` envs ``compile_slot=True``
-        runs :meth:`_fast_transition` instead: the same values from the batch-last
-        transcription of :mod:`uavmec.env.batch_last`.
+        runs :class:`~uavmec.env.batch_last.BatchLastSlot` instead: the same values from
+        the batch-last transcription of :mod:`uavmec.env.batch_last`.
         """
         state, info = self.simulate_slot(s, uav_a, bs_a, randomness)
         reuse = {"hop1_bits": info.pop("_hop1_bits"), "covered": info.pop("_covered")}
@@ -538,21 +538,6 @@ class TwoHopAoIEnv(EnvBase):
             flat["bs.reward"] = flat["bs.reward"] + f[..., None, None]
         flat["truncated"] = (state.t >= c.episode_slots).unsqueeze(-1)
         return state, info, flat
-
-    def _fast_transition(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
-                         randomness: tuple[Tensor, Tensor]
-                         ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
-        """``compile_slot=True``'s :meth:`_transition`: :class:`~uavmec.env.batch_last.BatchLastSlot`.
-
-        Its inputs are stored batch-last first, so that the compiled slot reads
-        contiguous rows of environments and always sees the same strides (no
-        recompilation). The state's fields are copied only where they are not so
-        stored: after a reset or a load, and ``uav_vel``, which the compiled graph
-        returns inside a larger buffer (one ``[*B, M, 2]`` copy per step).
-        """
-        return self._fast_slot(batch_last_memory(s), batch_last_layout(uav_a, 2),
-                               batch_last_layout(bs_a, 2),
-                               tuple(batch_last_layout(x, 2) for x in randomness))
 
     @staticmethod
     def _split_groups(flat: dict[str, Tensor]) -> tuple[dict[str, dict[str, Tensor]],
