@@ -57,9 +57,15 @@ def _compare(want: dict, got: dict, where: str, *, state: bool = False) -> None:
             assert torch.equal(g, w), f"{key} {where}"
 
 
-def _rollout(overrides: dict, *, batch=(16,), steps: int = 110, obs_dtype="float32", seed=3):
+def batch_last_slot(env):
+    return BatchLastSlot(env.cfg, bs_xy=env._bs_xy, obs_dtype=env.obs_dtype)
+
+
+def _rollout(overrides: dict, *, batch=(16,), steps: int = 110, obs_dtype="float32", seed=3,
+             make_slot=batch_last_slot):
+    """``make_slot(env)``'s slot against the env's own, step by step; event counts."""
     env = make_env(batch_size=batch, seed=seed, obs_dtype=obs_dtype, **overrides)
-    fast = BatchLastSlot(env.cfg, bs_xy=env._bs_xy, obs_dtype=env.obs_dtype)
+    fast = make_slot(env)
     gen = torch.Generator().manual_seed(seed)
     env.reset()
     counts = {"delivered": 0, "collisions": 0, "noma": 0}

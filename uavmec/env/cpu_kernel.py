@@ -1,0 +1,133 @@
+"""The fast mode on the CPU: the slot as one C++ loop over the environments.
+
+:class:`CpuKernelSlot` runs ``csrc/slot_cpu.cpp``, a transcription of
+:meth:`TwoHopAoIEnv._transition` (slot, observations, state, rewards, shaping, the
+truncation flag) that walks one environment at a time: its few kB of state, actions
+and intermediates stay in the L1 cache and every output is written once, in the env's
+batch-first layout. The compiled tensor graphs (:mod:`uavmec.env.batch_last`) instead
+write and read back ≈ 77 full-batch intermediates per step. Measured in
+docs/performance.md ("The CPU kernel").
+
+The C++ source is compiled on first use by :func:`torch.utils.cpp_extension.load`
+(a C++ compiler and ninja are needed; the build is cached under
+``TORCH_EXTENSIONS_DIR``, default ``~/.cache/torch_extensions``). It is built with
+``-O3 -march=native -ffp-contract=off``: no multiply-add fusion, so float32 results
+round like the tensor code's (``tests/test_env_cpu_kernel.py`` holds it equal to the
+eager env on every scenario family of the sweeps).
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from pathlib import Path
+from types import ModuleType
+
+import torch
+from torch import Tensor
+
+from uavmec.env.config import FINISH_TOL, KB_BITS, EnvConfig
+from uavmec.env.observations import hop1_rate_ref, hop2_log_ref
+from uavmec.env.state import EnvState
+
+SOURCE = Path(__file__).with_name("csrc") / "slot_cpu.cpp"
+STATE_FIELDS = ("t", "uav_xy", "uav_vel", "dev_xy", "stage", "remaining", "entry_work",
+                "entry_slot", "owner", "data_bits", "cycles", "gen_slot", "upload_gen",
+                "deliver_gen", "hop2_gain", "hop2_interference")
+"""The :class:`EnvState` fields in the kernel's order."""
+INFO_KEYS = ("delivered", "collisions", "hop1_uav", "hop2_alloc", "hop2_power_w", "hop2_bits",
+             "uav_backlog_cycles", "hop2_backlog_bits", "bs_backlog_cycles")
+"""The slot's info entries, in the order of :meth:`TwoHopAoIEnv.simulate_slot`."""
+
+
+@functools.cache
+def load_kernel() -> ModuleType:
+    """Build (first call in a machine's cache) and import the C++ slot."""
+    from torch.utils import cpp_extension
+
+    return cpp_extension.load(
+        name="uavmec_slot_cpu", sources=[str(SOURCE)],
+        extra_cflags=["-O3", "-march=native", "-ffp-contract=off"],
+        verbose=os.environ.get("UAVMEC_KERNEL_VERBOSE") == "1")
+
+
+def kernel_params(cfg: EnvConfig, bs_xy: tuple[float, float]) -> tuple[list[int], list[float]]:
+    """The scenario as the kernel's integer and float parameter lists.
+
+    Every float is the double the tensor code hands to torch as a Python scalar
+    (products of constants included, computed in Python's order), rounded to float32
+    in the kernel as torch rounds a scalar operand of a float32 op.
+    """
+    c = cfg
+    ints = [c.num_uavs, c.num_devices, c.hop2_subcarriers, c.hop1_subcarriers, c.noma_users,
+            c.episode_slots, int(c.fading), int(c.uav_compute), int(c.uav_reward == "voronoi"),
+            int(c.shaping != "none")]
+    (d_lo, d_hi), (c_lo, c_hi) = c.task_data_kb, c.task_cycles
+    lam, mu = c.offload_ratio, c.output_ratio
+    floats = [c.max_step_m, c.area_m, c.min_separation_m, c.coverage_radius_m,
+              c.uav_altitude_m**2, c.beta0, c.device_power_w, c.noise_w, c.hop1_bandwidth_hz,
+              c.slot_s, bs_xy[0], bs_xy[1], (c.uav_altitude_m - c.bs_height_m) ** 2,
+              c.uav_power_w, c.hop2_bandwidth_hz, c.uav_cpu_hz, c.bs_cpu_hz, FINISH_TOL,
+              1.0 - lam, mu * lam, lam, d_lo * KB_BITS, (d_hi - d_lo) * KB_BITS, c_lo,
+              c_hi - c_lo, c.obs_aoi_scale_slots, hop1_rate_ref(c), hop2_log_ref(c),
+              0.5 * (c_lo + c_hi), 0.5 * (d_lo + d_hi) * KB_BITS, float(c.episode_slots),
+              -(1.0 / c.reward_scale_slots), c.collision_penalty, -c.shaping_scale,
+              c.shaping_gamma, 1e-12, 1e-30]
+    return ints, floats
+
+
+class CpuKernelSlot:
+    """One slot and its observation (:meth:`TwoHopAoIEnv._transition`) by the C++ kernel.
+
+    Call with the batch-first state, actions and slot randomness (float32, on the CPU);
+    returns the batch-first ``(state, info, flat)`` of ``_transition``, the same keys
+    in the same order. Observations are computed in float32 and rounded once to
+    ``obs_dtype`` (as the eager env does).
+    """
+
+    def __init__(self, cfg: EnvConfig, *, bs_xy: tuple[float, float],
+                 obs_dtype: torch.dtype) -> None:
+        self.cfg = cfg
+        self.obs_dtype = obs_dtype
+        self._ints, self._floats = kernel_params(cfg, bs_xy)
+        self._slot = load_kernel().slot
+
+    def __call__(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
+                 randomness: tuple[Tensor, Tensor]
+                 ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
+        batch = tuple(s.t.shape)
+        n = s.t.numel()
+
+        def flat(x: Tensor, dims: int) -> Tensor:
+            return x.reshape(n, *x.shape[x.dim() - dims:]).contiguous()
+
+        fields = [flat(s.t, 0), flat(s.uav_xy, 2), flat(s.uav_vel, 2), flat(s.dev_xy, 2)]
+        fields += [flat(getattr(s, name), 1) for name in STATE_FIELDS[4:14]]
+        fields += [flat(s.hop2_gain, 2), flat(s.hop2_interference, 2)]
+        fade_u, task_u = randomness
+        out = self._slot(fields, flat(uav_a, 2), flat(bs_a, 2), flat(fade_u, 2), flat(task_u, 2),
+                         self._ints, self._floats)
+        if batch != (n,):
+            out = [x.reshape((*batch, *x.shape[1:])) for x in out]
+        (t, uav_xy, uav_vel, stage, remaining, entry_work, entry_slot, owner, data_bits, cycles,
+         gen_slot, upload_gen, deliver_gen, gain2, interference) = out[:15]
+        state = EnvState(t=t, uav_xy=uav_xy, uav_vel=uav_vel, dev_xy=s.dev_xy, stage=stage,
+                         remaining=remaining, entry_work=entry_work, entry_slot=entry_slot,
+                         owner=owner, data_bits=data_bits, cycles=cycles, gen_slot=gen_slot,
+                         upload_gen=upload_gen, deliver_gen=deliver_gen, hop2_gain=gain2,
+                         hop2_interference=interference)
+        info = dict(zip(INFO_KEYS, out[15:24]))
+        aoi_uav, aoi_bs, uav_obs, bs_obs, global_state, r_uav, r_bs, truncated = out[24:]
+        if self.obs_dtype != torch.float32:
+            uav_obs, bs_obs, global_state = (x.to(self.obs_dtype)
+                                             for x in (uav_obs, bs_obs, global_state))
+        result = {f"info.{key}": v for key, v in info.items()}
+        result.update({"info.aoi_uav": aoi_uav, "info.aoi_bs": aoi_bs, "info.uav_pos": uav_xy,
+                       "info.dev_pos": s.dev_xy, "info.stage": stage, "info.owner": owner,
+                       "uav.observation": uav_obs, "bs.observation": bs_obs,
+                       "state": global_state, "uav.reward": r_uav, "bs.reward": r_bs,
+                       "truncated": truncated})
+        return state, info, result
+
+
+__all__ = ["CpuKernelSlot", "INFO_KEYS", "STATE_FIELDS", "kernel_params", "load_kernel"]
