@@ -81,14 +81,21 @@ def test_unknown_ranking_is_refused():
 # ------------------------------------------------------------------ make_env
 def test_make_env_accepts_compile_slot():
     env = make_env(batch_size=(2,), seed=0, compile_slot=True)
-    assert env._compiled  # building compiles nothing; the first step does
-    assert not make_env(seed=0)._compiled
+    assert env._compiled and env.fast_slot == "kernel"  # the CPU's; the first step builds it
+    assert make_env(seed=0, compile_slot="inductor").fast_slot == "inductor"
+    assert not make_env(seed=0)._compiled and make_env(seed=0).fast_slot is None
 
 
-@pytest.mark.parametrize("bad", ["yes", 1, None])
+@pytest.mark.parametrize("bad", ["yes", 1, None, "Kernel"])
 def test_make_env_refuses_bad_compile_slot(bad):
     with pytest.raises(ConfigError, match="compile_slot"):
         make_env(seed=0, compile_slot=bad)
+
+
+def test_kernel_is_refused_off_the_cpu():
+    with pytest.raises(ConfigError, match="compile_slot.*CPU only"):
+        two_hop.fast_slot("kernel", torch.device("cuda"))
+    assert two_hop.fast_slot(True, torch.device("cuda")) == "inductor"
 
 
 # ------------------------------------------------------------------ lean path
@@ -108,14 +115,17 @@ def test_step_tensors_equals_step():
 
 
 # ------------------------------------------------------------------ compiled
-@pytest.mark.parametrize("batch_last", [False, True], ids=["batch-first", "batch-last"])
-def test_compile_slot_matches_eager_100_slots(needs_compile, monkeypatch, batch_last):
+@pytest.mark.parametrize("slot", ["kernel", "batch-first", "batch-last"])
+def test_compile_slot_matches_eager_100_slots(needs_compile, monkeypatch, slot):
     """Identical AoI, flags and rewards over 100+ slots (an auto-reset included), with
-    either compiled slot (4 envs take the batch-first one unless the threshold is 1)."""
-    monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1 if batch_last else 64)
+    each fast slot: the C++ kernel, or the compiled graph (4 envs take the batch-first
+    one unless the threshold is 1). The fast env runs on its own state: float32
+    roundings that differ from eager's would compound here."""
+    monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1 if slot == "batch-last" else 64)
     eager = make_env(batch_size=(4,), seed=11)
-    fast = make_env(batch_size=(4,), seed=11, compile_slot=True)
-    assert fast.batch_last is batch_last
+    fast = make_env(batch_size=(4,), seed=11,
+                    compile_slot="kernel" if slot == "kernel" else "inductor")
+    assert fast.batch_last is (slot == "batch-last")
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105)):
         assert_same_step(a, b, t, obs_atol=1e-5)
 
@@ -132,7 +142,7 @@ def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_com
            "hop2_subcarriers": 4, "uav_reward": "team", "shaping": "coverage"}
     monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1)
     eager = make_env(batch_size=(3,), seed=5, **cfg)
-    fast = make_env(batch_size=(3,), seed=5, compile_slot=True, **cfg)
+    fast = make_env(batch_size=(3,), seed=5, compile_slot="inductor", **cfg)
     assert fast.batch_last
     graphs = None
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105, seed=2)):
@@ -140,3 +150,15 @@ def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_com
         if t == 0:
             graphs = counters["stats"]["unique_graphs"]
     assert counters["stats"]["unique_graphs"] == graphs, "the fast slot recompiled"
+
+
+def test_kernel_matches_eager_other_scenario(needs_compile):
+    """The C++ kernel on the scenario above and batch (3,), on its own state over 105
+    slots with an auto-reset: the eager env's AoI, flags and rewards."""
+    cfg = {"uav_compute": False, "noma_users": 1, "num_devices": 9, "hop1_subcarriers": 2,
+           "hop2_subcarriers": 4, "uav_reward": "team", "shaping": "coverage"}
+    eager = make_env(batch_size=(3,), seed=5, **cfg)
+    fast = make_env(batch_size=(3,), seed=5, compile_slot=True, **cfg)
+    assert fast.fast_slot == "kernel"
+    for t, (a, b) in enumerate(rollout_pair(eager, fast, 105, seed=2)):
+        assert_same_step(a, b, t, obs_atol=1e-5)

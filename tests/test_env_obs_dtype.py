@@ -88,7 +88,7 @@ def test_compiled_step_gives_the_same_low_precision_observations(needs_compile, 
 
     monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1)
     eager = _rollout(make_env(batch_size=(2,), seed=7, obs_dtype="float16"), 12)
-    fast_env = make_env(batch_size=(2,), seed=7, obs_dtype="float16", compile_slot=True)
+    fast_env = make_env(batch_size=(2,), seed=7, obs_dtype="float16", compile_slot="inductor")
     assert fast_env.batch_last
     fast = _rollout(fast_env, 12)
     for t, (a, b) in enumerate(zip(eager, fast)):

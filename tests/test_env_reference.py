@@ -8,8 +8,9 @@ import torch
 from uavmec import make_env
 
 
-@pytest.mark.parametrize("batch,compile_slot", [((), False), ((3,), False), ((3,), True)],
-                         ids=["eager-()", "eager-(3,)", "compile_slot-(3,)"])
+@pytest.mark.parametrize("batch,compile_slot",
+                         [((), False), ((3,), False), ((3,), True), ((), True), ((3,), "inductor")],
+                         ids=["eager-()", "eager-(3,)", "kernel-(3,)", "kernel-()", "inductor-(3,)"])
 def test_reference_trace(reference_cases, batch, compile_slot, request):
     if compile_slot:
         request.getfixturevalue("needs_compile")

@@ -15,7 +15,7 @@ from uavmec.env.config import EnvConfig
 
 
 def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
-             device: str = "cpu", compile_slot: bool = False,
+             device: str = "cpu", compile_slot: bool | str = False,
              obs_dtype: Any = "float32", **env_overrides: Any):
     """Build a :class:`~uavmec.env.two_hop.TwoHopAoIEnv` (SPEC §14).
 
@@ -23,10 +23,12 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
         batch_size: env batch shape, ``()`` or ``(B,)``.
         seed: seed of the environment's RNG (positions, tasks, fading).
         device: torch device of every tensor.
-        compile_slot: the fast mode: the whole step ``torch.compile``d as one pure
-            function (same values as eager; the first step compiles, and on CPU
-            needs a C compiler). A non-bool raises :class:`~uavmec.env.ConfigError`
-            naming ``compile_slot``.
+        compile_slot: the fast mode: the whole step as one compiled pure function
+            (same values as eager; the first step builds it, and on CPU needs a C++
+            compiler). ``True`` picks the fastest for ``device``: on the CPU the C++
+            loop over environments (``"kernel"``), elsewhere the ``torch.compile``d
+            step (``"inductor"``); either name may be given. Anything else raises
+            :class:`~uavmec.env.ConfigError` naming ``compile_slot``.
         obs_dtype: dtype of the observations and the state: ``"float32"`` (default),
             ``"float16"`` or ``"bfloat16"`` (or the ``torch.dtype``); the dynamics stay
             float32 (:class:`~uavmec.env.two_hop.TwoHopAoIEnv`). Anything else raises

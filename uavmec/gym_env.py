@@ -189,7 +189,8 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, *, cfg: EnvConfig | None = None,
-                 device: str = "cpu", compile_slot: bool = False, **env_overrides: Any) -> None:
+                 device: str = "cpu", compile_slot: bool | str = False,
+                 **env_overrides: Any) -> None:
         from uavmec.env.two_hop import TwoHopAoIEnv
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:

@@ -47,7 +47,7 @@ def load_kernel() -> ModuleType:
 
     return cpp_extension.load(
         name="uavmec_slot_cpu", sources=[str(SOURCE)],
-        extra_cflags=["-O3", "-march=native", "-ffp-contract=off"],
+        extra_cflags=["-O3", "-march=native", "-ffp-contract=off", *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
         verbose=os.environ.get("UAVMEC_KERNEL_VERBOSE") == "1")
 
 
@@ -90,7 +90,7 @@ class CpuKernelSlot:
         self.cfg = cfg
         self.obs_dtype = obs_dtype
         self._ints, self._floats = kernel_params(cfg, bs_xy)
-        self._slot = load_kernel().slot
+        self._slot = None  # built or loaded on the first call, like a compiled graph
 
     def __call__(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
                  randomness: tuple[Tensor, Tensor]
@@ -105,6 +105,8 @@ class CpuKernelSlot:
         fields += [flat(getattr(s, name), 1) for name in STATE_FIELDS[4:14]]
         fields += [flat(s.hop2_gain, 2), flat(s.hop2_interference, 2)]
         fade_u, task_u = randomness
+        if self._slot is None:
+            self._slot = load_kernel().slot
         out = self._slot(fields, flat(uav_a, 2), flat(bs_a, 2), flat(fade_u, 2), flat(task_u, 2),
                          self._ints, self._floats)
         if batch != (n,):

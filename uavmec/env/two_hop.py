@@ -16,6 +16,7 @@ from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from uavmec.env.batch_last import BatchLastSlot
+from uavmec.env.cpu_kernel import CpuKernelSlot
 from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
 from uavmec.env.observations import backlogs, bs_observation, global_state, uav_observation
 from uavmec.env.shaping import shaping_reward
@@ -36,6 +37,29 @@ OBSERVATION_KEYS = ("uav.observation", "bs.observation", "state")
 OBS_DTYPES: dict[str, torch.dtype] = {"float32": torch.float32, "float16": torch.float16,
                                       "bfloat16": torch.bfloat16}
 """Accepted ``obs_dtype`` values, by name."""
+
+
+FAST_SLOTS = ("kernel", "inductor")
+"""The fast mode's slots, by name: ``kernel``, the C++ loop over environments of
+:mod:`uavmec.env.cpu_kernel` (CPU only); ``inductor``, the slot ``torch.compile``d
+(:mod:`uavmec.env.batch_last` from :data:`BATCH_LAST_MIN_ENVS` envs)."""
+
+
+def fast_slot(compile_slot: bool | str, device: torch.device) -> str | None:
+    """The slot ``compile_slot`` selects on ``device``: ``None`` (eager) or a :data:`FAST_SLOTS`
+    name; ``True`` is ``kernel`` on the CPU and ``inductor`` elsewhere. Anything else, or
+    ``kernel`` off the CPU, raises :class:`ConfigError` naming ``compile_slot``."""
+    if compile_slot is False:
+        return None
+    if compile_slot is True:
+        return "kernel" if device.type == "cpu" else "inductor"
+    if isinstance(compile_slot, str) and compile_slot in FAST_SLOTS:
+        if compile_slot == "kernel" and device.type != "cpu":
+            raise ConfigError("compile_slot", f"'kernel' runs on the CPU only, not on {device}; "
+                                              "use true or 'inductor'")
+        return compile_slot
+    raise ConfigError("compile_slot", f"must be true, false or one of {list(FAST_SLOTS)}, "
+                                      f"got {compile_slot!r}")
 
 
 def observation_dtype(value: torch.dtype | str) -> torch.dtype:
@@ -62,16 +86,18 @@ class TwoHopAoIEnv(EnvBase):
         seed: RNG seed; ``None`` draws one from torch's global RNG.
         device: torch device.
         validate_actions: check action shapes and finiteness every step (a host sync on CUDA).
-        compile_slot: the fast mode. ``torch.compile`` the whole step as one pure
-            function of tensors (slot simulation, observations, rewards, done flags:
-            :meth:`step_tensors`), with the hop-1/hop-2 rankings done by pairwise
-            counts instead of sorts so that it fuses into one graph without
-            ``aten.sort`` fallbacks, and the output TensorDict built without
-            per-step checks. From :data:`BATCH_LAST_MIN_ENVS` envs the compiled
-            slot is the batch-last transcription (:mod:`uavmec.env.batch_last`),
-            which vectorises over the environments. Same AoI, rewards and
-            observations as eager (``tests/test_env_fast.py``); the first step pays
-            the compilation (a C compiler is needed on CPU). Not named
+        compile_slot: the fast mode: the whole step (slot simulation, observations,
+            rewards, done flags: :meth:`step_tensors`) as one compiled pure function,
+            and the output TensorDict built without per-step checks. ``True``: on the
+            CPU the C++ loop over environments of :mod:`uavmec.env.cpu_kernel`
+            (``"kernel"``), elsewhere ``"inductor"``: the step ``torch.compile``d, with
+            the hop-1/hop-2 rankings counted pairwise instead of sorted so that it
+            fuses into one graph; from :data:`BATCH_LAST_MIN_ENVS` envs that graph is
+            the batch-last transcription (:mod:`uavmec.env.batch_last`). Either name
+            may be given (:data:`FAST_SLOTS`). Same AoI, rewards and observations as
+            eager (``tests/test_env_fast.py``, ``tests/test_env_cpu_kernel.py``); the
+            first step builds the kernel or compiles the graph (a C++ compiler is
+            needed on the CPU; the kernel's build is cached). Not named
             ``compile``: TorchRL's EnvBase takes that keyword to compile the whole
             ``step_and_maybe_reset``, TensorDict plumbing included.
         obs_dtype: floating dtype of the observations and the global state
@@ -99,8 +125,7 @@ class TwoHopAoIEnv(EnvBase):
                  obs_dtype: torch.dtype | str = torch.float32) -> None:
         if isinstance(batch_size, int):
             batch_size = (batch_size,)
-        if not isinstance(compile_slot, bool):
-            raise ConfigError("compile_slot", f"must be true or false, got {compile_slot!r}")
+        slot = fast_slot(compile_slot, torch.device(device))
         obs_dtype = observation_dtype(obs_dtype)
         super().__init__(device=device, batch_size=torch.Size(batch_size))
         self.obs_dtype = obs_dtype
@@ -116,15 +141,19 @@ class TwoHopAoIEnv(EnvBase):
         self._set_seed(seed)
         self._state: EnvState | None = None
         self._info: dict[str, Tensor] | None = None
-        self._compiled = compile_slot
-        self._ranking = "pairwise" if compile_slot else "sort"
+        self.fast_slot = slot
+        self._compiled = slot is not None
+        self._ranking = "pairwise" if self._compiled else "sort"
         self._transition_fn = self._transition
-        self.batch_last = compile_slot and self.batch_size.numel() >= BATCH_LAST_MIN_ENVS
-        if self.batch_last:  # the batch-last transcription of the slot, compiled
+        self.batch_last = (slot == "inductor"
+                           and self.batch_size.numel() >= BATCH_LAST_MIN_ENVS)
+        if slot == "kernel":  # the C++ loop over environments
+            self._transition_fn = CpuKernelSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype)
+        elif self.batch_last:  # the batch-last transcription of the slot, compiled
             self._fast_slot = BatchLastSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype,
                                             compile=True)
             self._transition_fn = self._fast_slot
-        elif compile_slot:  # few envs: this slot, compiled (less per-call work)
+        elif slot == "inductor":  # few envs: this slot, compiled (less per-call work)
             self._transition_fn = torch.compile(self._transition, dynamic=False,
                                                 fullgraph=True)
 

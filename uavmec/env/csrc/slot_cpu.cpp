@@ -130,13 +130,15 @@ struct RowSum {
 
 // Per-thread scratch, sized once per chunk of environments.
 struct Scratch {
-  std::vector<float> ua, px, py, x, y, rate1, dist1, masked, best, cap, arg, lg, sums;
+  std::vector<float> ua, px, py, x, y, pos, rate1, dist1, masked, best, cap, arg, lg, sums;
   int64_t sum_len;
   std::vector<uint8_t> blocked, eligible, holders, busy3, alloc, served1, queued;
   std::vector<int64_t> best_uav, server, key;
+  std::vector<int32_t> has_pair, best_uav32;
+  std::vector<float> dev_x, dev_y;
   Scratch(const Params& p) {
     const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1;
-    ua.resize(M * A); px.resize(M); py.resize(M); x.resize(M); y.resize(M);
+    ua.resize(M * A); px.resize(M); pos.resize(2 * M); py.resize(M); x.resize(M); y.resize(M);
     rate1.resize(M * K); dist1.resize(M * K); masked.resize(M * L); best.resize(K);
     cap.resize(M * 4);
     const int64_t n_arg = std::max(M * K, 2 * M * L);
@@ -146,6 +148,7 @@ struct Scratch {
     blocked.resize(M); eligible.resize(M * K); holders.resize(M); busy3.resize(M);
     alloc.resize(M * L); served1.resize(K); queued.resize(K);
     best_uav.resize(K); server.resize(K); key.resize(K);
+    has_pair.resize(K); best_uav32.resize(K); dev_x.resize(K); dev_y.resize(K);
   }
 };
 
@@ -224,16 +227,24 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     io.collisions[n * M + m] = w.blocked[m] != 0;
   }
 
-  // 2. hop-1 rates, coverage, eligibility and the greedy matching (SPEC §4)
+  // 2. hop-1 rates, coverage, eligibility and the greedy matching (SPEC §4); loops over
+  // contiguous per-device arrays, which the compiler vectorises
+  float* dev_x = w.dev_x.data();
+  float* dev_y = w.dev_y.data();
+  for (int64_t k = 0; k < K; ++k) { dev_x[k] = dxy[2 * k]; dev_y[k] = dxy[2 * k + 1]; }
   for (int64_t m = 0; m < M; ++m) {
+    const float um_x = w.x[m], um_y = w.y[m];
+    float* arg = w.arg.data() + m * K;
+    float* dist = w.dist1.data() + m * K;
     for (int64_t k = 0; k < K; ++k) {
-      const float ex = w.x[m] - dxy[2 * k], ey = w.y[m] - dxy[2 * k + 1];
+      const float ex = um_x - dev_x[k], ey = um_y - dev_y[k];
       const float g = rdiv(p.beta0, p.alt2 + (ex * ex + ey * ey));
-      w.arg[m * K + k] = 1.f + p.dev_power * g / p.noise;
-      const float d = hnorm(ex, ey);
-      w.dist1[m * K + k] = d;
+      arg[k] = 1.f + p.dev_power * g / p.noise;
+      dist[k] = hnorm(ex, ey);
+    }
+    for (int64_t k = 0; k < K; ++k) {
       const bool lock_ok = owner[k] < 0 || owner[k] == m;
-      w.eligible[m * K + k] = stage[k] == STAGE_UPLOAD && d <= p.coverage && lock_ok;
+      w.eligible[m * K + k] = stage[k] == STAGE_UPLOAD && dist[k] <= p.coverage && lock_ok;
     }
   }
   log2_n(w.arg.data(), w.lg.data(), M * K);
@@ -250,17 +261,31 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     }
     w.best[k] = best; w.best_uav[k] = bu; w.served1[k] = has;  // served1: has a pair
   }
+  // Rank in the order (−score, m, k). Only devices with an eligible pair can be chosen,
+  // and only they can come before one (the others carry the lowest float, below every
+  // clamped score), so the rank is counted among them, and skipped when at most F have one.
   int64_t* hop1 = io.hop1_uav + n * K;
-  for (int64_t k = 0; k < K; ++k) {  // rank in the order (−score, m, k)
-    int64_t rank = 0;
-    const float sk = w.best[k];
-    const int64_t mk = w.best_uav[k];
-    for (int64_t j = 0; j < K; ++j) {
-      const float sj = w.best[j];
-      const int64_t mj = w.best_uav[j];
-      rank += (sj > sk) || (sj == sk && (mj < mk || (mj == mk && j < k)));
+  int64_t n_pairs = 0;
+  for (int64_t k = 0; k < K; ++k) n_pairs += w.served1[k];
+  int32_t* has = w.has_pair.data();
+  int32_t* bu32 = w.best_uav32.data();
+  for (int64_t k = 0; k < K; ++k) {
+    has[k] = w.served1[k];
+    bu32[k] = static_cast<int32_t>(w.best_uav[k]);
+  }
+  const float* best = w.best.data();
+  for (int64_t k = 0; k < K; ++k) {
+    int32_t rank = 0;
+    if (has[k] && n_pairs > p.F) {
+      const float sk = best[k];
+      const int32_t mk = bu32[k], kk = static_cast<int32_t>(k);
+      for (int32_t j = 0; j < static_cast<int32_t>(K); ++j) {
+        const float sj = best[j];
+        const int32_t mj = bu32[j];
+        rank += has[j] & ((sj > sk) | ((sj == sk) & ((mj < mk) | ((mj == mk) & (j < kk)))));
+      }
     }
-    hop1[k] = (w.served1[k] && rank < p.F) ? mk : -1;
+    hop1[k] = (has[k] && rank < p.F) ? w.best_uav[k] : -1;
   }
   for (int64_t k = 0; k < K; ++k) w.served1[k] = hop1[k] >= 0;
 
@@ -457,27 +482,39 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     au[k] = t_f - static_cast<float>(o_up[k]);
     ab[k] = t_f - static_cast<float>(o_del[k]);
   }
+  // the UAV observations' shared entries, computed once: A^U / scale, stage-0 flags,
+  // upload fractions (w.best, w.arg, w.lg are free again), UAV positions / area
+  float* aoi_o = w.best.data();
+  float* stage0 = w.arg.data();
+  float* upload = w.lg.data();
+  float* pos_o = w.pos.data();
+  for (int64_t k = 0; k < K; ++k) {
+    const bool s0 = o_stage[k] == 0;
+    aoi_o[k] = au[k] / p.aoi_scale;
+    stage0[k] = s0 ? 1.f : 0.f;
+    upload[k] = s0 ? rem[k] / o_data[k] : 0.f;
+  }
+  for (int64_t m = 0; m < M; ++m) {
+    pos_o[2 * m] = w.x[m] / p.area;
+    pos_o[2 * m + 1] = w.y[m] / p.area;
+  }
   for (int64_t m = 0; m < M; ++m) {
     float* o = io.uav_obs + (n * M + m) * OU;
+    std::copy(aoi_o, aoi_o + K, o);
+    for (int64_t k = 0; k < K; ++k) o[K + k] = w.rate1[m * K + k] / p.rate_ref;
     for (int64_t k = 0; k < K; ++k) {
-      const bool s0 = o_stage[k] == 0;
-      o[k] = au[k] / p.aoi_scale;
-      o[K + k] = w.rate1[m * K + k] / p.rate_ref;
       o[2 * K + 2 * k] = (dxy[2 * k] - w.x[m]) / p.area;
       o[2 * K + 2 * k + 1] = (dxy[2 * k + 1] - w.y[m]) / p.area;
-      o[4 * K + k] = s0 ? 1.f : 0.f;
-      o[5 * K + k] = (s0 && o_owner[k] == m) ? 1.f : 0.f;
-      o[6 * K + k] = s0 ? rem[k] / o_data[k] : 0.f;
-      o[7 * K + k] = w.dist1[m * K + k] <= p.coverage ? 1.f : 0.f;
     }
-    o[8 * K] = w.x[m] / p.area;
-    o[8 * K + 1] = w.y[m] / p.area;
+    std::copy(stage0, stage0 + K, o + 4 * K);
+    for (int64_t k = 0; k < K; ++k) o[5 * K + k] = (o_stage[k] == 0 && o_owner[k] == m) ? 1.f : 0.f;
+    std::copy(upload, upload + K, o + 6 * K);
+    for (int64_t k = 0; k < K; ++k) o[7 * K + k] = w.dist1[m * K + k] <= p.coverage ? 1.f : 0.f;
+    o[8 * K] = pos_o[2 * m];
+    o[8 * K + 1] = pos_o[2 * m + 1];
     o[8 * K + 2] = o_vel[2 * m];
     o[8 * K + 3] = o_vel[2 * m + 1];
-    for (int64_t j = 0; j < M; ++j) {
-      o[8 * K + 4 + 2 * j] = w.x[j] / p.area;
-      o[8 * K + 5 + 2 * j] = w.y[j] / p.area;
-    }
+    std::copy(pos_o, pos_o + 2 * M, o + 8 * K + 4);
     o[OU - 1] = t_frac;
   }
   float* bo = io.bs_obs + n * OB;
@@ -496,7 +533,7 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   bo[OB - 1] = t_frac;
   float* st = io.state + n * S;
   for (int64_t k = 0; k < K; ++k) {
-    st[k] = au[k] / p.aoi_scale;
+    st[k] = aoi_o[k];
     st[K + k] = ab[k] / p.aoi_scale;
     st[2 * K + 2 * k] = dxy[2 * k] / p.area;
     st[2 * K + 2 * k + 1] = dxy[2 * k + 1] / p.area;
@@ -506,10 +543,8 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   }
   {
     float* u = st + K * (9 + M);
-    for (int64_t m = 0; m < M; ++m) {
-      u[2 * m] = w.x[m] / p.area; u[2 * m + 1] = w.y[m] / p.area;
-      u[2 * M + 2 * m] = o_vel[2 * m]; u[2 * M + 2 * m + 1] = o_vel[2 * m + 1];
-    }
+    std::copy(pos_o, pos_o + 2 * M, u);
+    std::copy(o_vel, o_vel + 2 * M, u + 2 * M);
     std::copy(bo + K, bo + OB, u + 4 * M);
   }
   // rewards (TwoHopAoIEnv.rewards) and the coverage shaping (env/shaping.py)
