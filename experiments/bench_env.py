@@ -9,10 +9,12 @@ are its own):
   (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``;
 * ``interleaved``: eager and ``compile_slot`` at B=4096 in one process, timed windows
   alternated, so that their ratio does not depend on the load drifting between runs;
-* ``layouts``: ``compile_slot`` at each B with the batch-first compiled slot (what runs
-  below ``BATCH_LAST_MIN_ENVS`` envs) and with the batch-last one
+* ``layouts``: ``compile_slot="inductor"`` at each B with the batch-first compiled slot
+  (what runs below ``BATCH_LAST_MIN_ENVS`` envs) and with the batch-last one
   (:mod:`uavmec.env.batch_last`, what runs from there), alternated likewise: where the
-  threshold should sit.
+  threshold should sit;
+* ``slots``: at each B the C++ kernel (``compile_slot="kernel"``, what ``True`` runs on
+  the CPU) and the compiled graph (``compile_slot="inductor"``), alternated likewise.
 
 The batched modes step the default scenario (K=15, M=5) with uniform random actions
 drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
@@ -52,7 +54,7 @@ import time
 from pathlib import Path
 
 BATCHES = (1, 64, 1024, 4096)
-MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "layouts")
+MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "layouts", "slots")
 BATCHED = ("eager", "compile_slot")
 
 
@@ -85,11 +87,15 @@ def interface_bytes(env, td_out) -> int:
 
 
 def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "float32",
-                     batch_last_min_envs: int | None = None):
-    """``(env, step, warm-up seconds, bytes per step)`` for a batched mode, warmed up.
+                     batch_last_min_envs: int | None = None, slot: str | None = None):
+    """``(env, step, warm-up seconds, bytes per step, action-draw seconds per step)`` for a
+    batched mode, warmed up.
 
-    ``batch_last_min_envs`` overrides ``uavmec.env.two_hop.BATCH_LAST_MIN_ENVS`` for
-    this env (which compiled slot ``compile_slot`` builds).
+    ``slot`` (``"kernel"``/``"inductor"``) is passed as ``compile_slot`` instead of the
+    mode's ``True``/``False``; ``batch_last_min_envs`` overrides
+    ``uavmec.env.two_hop.BATCH_LAST_MIN_ENVS`` for this env (which compiled graph
+    ``"inductor"`` builds). The action draw (uniform actions for B envs, part of every
+    timed step) is also timed alone, so a step's own cost can be given without it.
     """
     import torch
 
@@ -101,7 +107,8 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
         two_hop.BATCH_LAST_MIN_ENVS = batch_last_min_envs
     try:
         env = make_env(batch_size=(batch,), seed=0, device=device,
-                       compile_slot=(mode == "compile_slot"), obs_dtype=obs_dtype)
+                       compile_slot=slot if slot is not None else (mode == "compile_slot"),
+                       obs_dtype=obs_dtype)
     finally:
         two_hop.BATCH_LAST_MIN_ENVS = default
     cfg = env.cfg
@@ -122,22 +129,31 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
     sync()
     warmup_s = time.perf_counter() - t0
     bytes_step = interface_bytes(env, out)
+    draws = 20
+    t0 = time.perf_counter()
+    for _ in range(draws):
+        act(td)
+    sync()
+    draw_s = (time.perf_counter() - t0) / draws
 
     def step():
         nonlocal td
         _, td = env.step_and_maybe_reset(act(td))
         sync()
 
-    return env, step, warmup_s, bytes_step
+    return env, step, warmup_s, bytes_step, draw_s
 
 
 def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repeats: int,
                     obs_dtype: str = "float32") -> dict:
-    _, step, warmup_s, bytes_step = _batched_stepper(batch, mode=mode, device=device,
-                                                     obs_dtype=obs_dtype)
+    _, step, warmup_s, bytes_step, draw_s = _batched_stepper(batch, mode=mode, device=device,
+                                                             obs_dtype=obs_dtype)
     wins = _windows(step, seconds=seconds, repeats=repeats, check_every=1 if batch >= 1024 else 10)
-    return {"bytes_per_env_step": bytes_step / batch, "warmup_s": warmup_s,
-            **_summary(wins, batch)}
+    out = {"bytes_per_env_step": bytes_step / batch, "warmup_s": warmup_s,
+           "action_draw_s_per_step": draw_s, **_summary(wins, batch)}
+    step_s = batch / out["env_steps_per_s"]
+    out["env_steps_per_s_without_action_draw"] = batch / max(step_s - draw_s, 1e-12)
+    return out
 
 
 def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
@@ -160,9 +176,10 @@ def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) ->
     """``compile_slot`` with the batch-first and the batch-last compiled slot, one process,
     windows alternated (docs/performance.md)."""
     steppers = {"batch_first": _batched_stepper(batch, mode="compile_slot", device=device,
-                                                batch_last_min_envs=batch + 1)[1],
+                                                batch_last_min_envs=batch + 1,
+                                                slot="inductor")[1],
                 "batch_last": _batched_stepper(batch, mode="compile_slot", device=device,
-                                               batch_last_min_envs=1)[1]}
+                                               batch_last_min_envs=1, slot="inductor")[1]}
     wins: dict[str, list[dict]] = {name: [] for name in steppers}
     for _ in range(repeats):
         for name, step in steppers.items():
@@ -173,6 +190,22 @@ def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) ->
               for f, b in zip(wins["batch_first"], wins["batch_last"])]
     return {**out, "batch_last_over_batch_first_per_pair": ratios,
             "batch_last_over_batch_first": statistics.median(ratios)}
+
+
+def measure_slots(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
+    """``compile_slot="kernel"`` and ``"inductor"`` in one process, windows alternated."""
+    steppers = {name: _batched_stepper(batch, mode="compile_slot", device=device, slot=name)[1]
+                for name in ("kernel", "inductor")}
+    wins: dict[str, list[dict]] = {name: [] for name in steppers}
+    for _ in range(repeats):
+        for name, step in steppers.items():
+            wins[name] += _windows(step, seconds=seconds, repeats=1,
+                                   check_every=1 if batch >= 1024 else 10)
+    out = {name: _summary(w, batch) for name, w in wins.items()}
+    ratios = [(i["wall_s"] / i["steps"]) / (k["wall_s"] / k["steps"])
+              for k, i in zip(wins["kernel"], wins["inductor"])]
+    return {**out, "kernel_over_inductor_per_pair": ratios,
+            "kernel_over_inductor": statistics.median(ratios)}
 
 
 def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
@@ -242,6 +275,8 @@ def single(a: argparse.Namespace) -> dict:
                                   repeats=a.repeats)
     elif a.mode == "layouts":
         row = measure_layouts(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
+    elif a.mode == "slots":
+        row = measure_slots(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode in BATCHED:
         row = measure_batched(a.single, mode=a.mode, device=a.device, seconds=a.seconds,
                               repeats=a.repeats, obs_dtype=a.obs_dtype)
@@ -281,7 +316,8 @@ def main() -> None:
     command = " ".join(shlex.quote(x) for x in [Path(sys.executable).name, *sys.argv])
     rows = []
     for mode in a.modes:
-        batches = (a.batches if mode in (*BATCHED, "layouts") else [4096] if mode == "interleaved"
+        batches = (a.batches if mode in (*BATCHED, "layouts", "slots") else [4096]
+                   if mode == "interleaved"
                    else [1])
         for b in batches:
             cmd = [sys.executable, __file__, "--single", str(b), "--mode", mode, "--device",
@@ -300,14 +336,22 @@ def main() -> None:
                       f"{r['batch_last_over_batch_first']:.2f}x (median of pairs)  "
                       f"load {r['loadavg_before'][0]:.2f}", flush=True)
                 continue
+            if mode == "slots":
+                print(f"slots            B={b:5d}  kernel "
+                      f"{r['kernel']['env_steps_per_s']:10,.0f}, inductor "
+                      f"{r['inductor']['env_steps_per_s']:10,.0f} env-steps/s: kernel/inductor "
+                      f"{r['kernel_over_inductor']:.2f}x (median of pairs)  "
+                      f"load {r['loadavg_before'][0]:.2f}", flush=True)
+                continue
             if mode == "interleaved":
                 print(f"interleaved      B={b:5d}  eager {r['eager']['env_steps_per_s']:10,.0f}, "
                       f"compile_slot {r['compile_slot']['env_steps_per_s']:10,.0f} env-steps/s: "
                       f"compiled/eager {r['compiled_over_eager']:.2f}x (median of pairs)  "
                       f"load {r['loadavg_before'][0]:.2f}", flush=True)
                 continue
-            extra = (f"  {r['bytes_per_env_step']:7.0f} B/env-step" if "bytes_per_env_step" in r
-                     else "")
+            extra = (f"  {r['bytes_per_env_step']:7.0f} B/env-step, "
+                     f"{r['env_steps_per_s_without_action_draw']:12,.0f} without the action draw"
+                     if "bytes_per_env_step" in r else "")
             print(f"{mode:16s} B={b:5d}  {r['env_steps_per_s']:12,.0f} env-steps/s  "
                   f"({r['env_steps_per_cpu_s']:12,.0f} per CPU-s)  {r['ms_per_step']:8.3f} ms/step"
                   f"{extra}  load {r['loadavg_before'][0]:.2f}", flush=True)

@@ -11,9 +11,9 @@ docs/performance.md ("The CPU kernel").
 The C++ source is compiled on first use by :func:`torch.utils.cpp_extension.load`
 (a C++ compiler and ninja are needed; the build is cached under
 ``TORCH_EXTENSIONS_DIR``, default ``~/.cache/torch_extensions``). It is built with
-``-O3 -march=native -ffp-contract=off``: no multiply-add fusion, so float32 results
-round like the tensor code's (``tests/test_env_cpu_kernel.py`` holds it equal to the
-eager env on every scenario family of the sweeps).
+:data:`CFLAGS` (GCC; no multiply-add fusion, so float32 results round like the
+tensor code's); ``tests/test_env_cpu_kernel.py`` holds it equal to the eager env on
+every scenario family of the sweeps.
 """
 
 from __future__ import annotations
@@ -40,6 +40,15 @@ INFO_KEYS = ("delivered", "collisions", "hop1_uav", "hop2_alloc", "hop2_power_w"
 """The slot's info entries, in the order of :meth:`TwoHopAoIEnv.simulate_slot`."""
 
 
+CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512",
+          "--param=vect-partial-vector-usage=2")
+"""The kernel's compiler flags (GCC). No multiply-add contraction and no fast-math, so
+float32 ops round as torch's do; full-width vectors with masked tails, so loops over
+K = 15 or M·L = 15 run as one masked vector instead of a scalar remainder (-8 % per
+step, measured once). ``UAVMEC_KERNEL_CFLAGS`` appends flags (e.g. ``-g``, or the
+``-DUAVMEC_STOP=i`` profiling hook of the source)."""
+
+
 @functools.cache
 def load_kernel() -> ModuleType:
     """Build (first call in a machine's cache) and import the C++ slot."""
@@ -47,7 +56,7 @@ def load_kernel() -> ModuleType:
 
     return cpp_extension.load(
         name="uavmec_slot_cpu", sources=[str(SOURCE)],
-        extra_cflags=["-O3", "-march=native", "-ffp-contract=off", *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
+        extra_cflags=[*CFLAGS, *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
         verbose=os.environ.get("UAVMEC_KERNEL_VERBOSE") == "1")
 
 

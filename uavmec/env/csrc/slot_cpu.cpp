@@ -25,6 +25,12 @@
 #include <limits>
 #include <vector>
 
+// Profiling hook: built with -DUAVMEC_STOP=i (UAVMEC_KERNEL_CFLAGS, see cpu_kernel.py),
+// each environment stops before step i + 1 of one_env (1: after the motion, ..., 4:
+// after the service, 5: before the observations; 0: outputs allocated, nothing run),
+// so that timing the builds splits a step's cost by stage (docs/performance.md). The
+// outputs of such a build are garbage.
+
 namespace {
 
 constexpr int64_t STAGE_UPLOAD = 0, STAGE_UAV_COMPUTE = 1, STAGE_FORWARD = 2,
@@ -132,8 +138,11 @@ struct RowSum {
 struct Scratch {
   std::vector<float> ua, px, py, x, y, pos, rate1, dist1, masked, best, cap, arg, lg, sums;
   int64_t sum_len;
-  std::vector<uint8_t> blocked, eligible, holders, busy3, alloc, served1, queued;
+  // int32 masks: a store through uint8_t (a char type) may alias anything, which makes
+  // the compiler reload every pointer after it and stops vectorisation
+  std::vector<int32_t> blocked, eligible, holders, busy3, alloc, served1, queued;
   std::vector<int64_t> best_uav, server, key;
+  std::vector<int32_t> server32, key_order;
   std::vector<int32_t> has_pair, best_uav32;
   std::vector<float> dev_x, dev_y;
   Scratch(const Params& p) {
@@ -148,6 +157,7 @@ struct Scratch {
     blocked.resize(M); eligible.resize(M * K); holders.resize(M); busy3.resize(M);
     alloc.resize(M * L); served1.resize(K); queued.resize(K);
     best_uav.resize(K); server.resize(K); key.resize(K);
+    server32.resize(K); key_order.resize(K);
     has_pair.resize(K); best_uav32.resize(K); dev_x.resize(K); dev_y.resize(K);
   }
 };
@@ -227,6 +237,9 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     io.collisions[n * M + m] = w.blocked[m] != 0;
   }
 
+#if defined(UAVMEC_STOP) && UAVMEC_STOP == 1
+  return;
+#endif
   // 2. hop-1 rates, coverage, eligibility and the greedy matching (SPEC §4); loops over
   // contiguous per-device arrays, which the compiler vectorises
   float* dev_x = w.dev_x.data();
@@ -289,6 +302,9 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   }
   for (int64_t k = 0; k < K; ++k) w.served1[k] = hop1[k] >= 0;
 
+#if defined(UAVMEC_STOP) && UAVMEC_STOP == 2
+  return;
+#endif
   // 3. hop-2 allocation, fading, power split, SIC interference and rates (SPEC §6)
   for (int64_t m = 0; m < M; ++m) { w.holders[m] = 0; w.busy3[m] = 0; }
   for (int64_t k = 0; k < K; ++k) {
@@ -370,6 +386,9 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     bits2[m] = acc.sum();
   }
 
+#if defined(UAVMEC_STOP) && UAVMEC_STOP == 3
+  return;
+#endif
   // 4. every stage serves its queue as it stood at the start of the slot (SPEC §3, §5, §7)
   {
     RowSum total_sum(w.sums.data());
@@ -396,6 +415,14 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     w.server[k] = w.queued[k] ? owner[k] * 4 + stage[k] : -1;
     w.key[k] = entry_slot[k] * K + k;
   }
+  // FIFO order within a server: entry slot, ties by device index (the key above), as the
+  // rank of each task's key among all keys (int32, so the loop below vectorises)
+  for (int64_t k = 0; k < K; ++k) {
+    int32_t r = 0;
+    for (int64_t j = 0; j < K; ++j) r += w.key[j] < w.key[k];
+    w.key_order[k] = r;
+    w.server32[k] = static_cast<int32_t>(w.server[k]);
+  }
   float* rem = io.o_remaining + n * K;
   for (int64_t k = 0; k < K; ++k) {
     float served = 0.f;
@@ -403,8 +430,9 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
       served = std::min(w.rate1[hop1[k] * K + k], rem_in[k]);
     } else if (w.queued[k]) {
       float ahead = 0.f;
+      const int32_t sk = w.server32[k], ok = w.key_order[k];
       for (int64_t j = 0; j < K; ++j) {
-        const bool before = w.queued[j] && w.server[j] == w.server[k] && w.key[j] < w.key[k];
+        const int32_t before = (w.server32[j] == sk) & (w.key_order[j] < ok);  // sk ≥ 0: queued
         ahead += before ? rem_in[j] : 0.f;
       }
       const float cap = w.cap[w.server[k]];
@@ -413,6 +441,9 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     rem[k] = rem_in[k] - served;
   }
 
+#if defined(UAVMEC_STOP) && UAVMEC_STOP == 4
+  return;
+#endif
   // 5. transitions at the slot boundary (SPEC §3, §9)
   const int64_t next_slot = t + 1;
   io.o_t[n] = next_slot;
@@ -473,6 +504,9 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     b1[m] = s1.sum(); b2[m] = s2.sum(); b3[m] = s3.sum();
   }
 
+#if defined(UAVMEC_STOP) && UAVMEC_STOP == 5
+  return;
+#endif
   // observations, state and rewards of the new state (observe_tensors)
   const float t_f = static_cast<float>(next_slot);
   const float t_frac = t_f / p.T_f;
@@ -659,7 +693,9 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   io.truncated = out[31].data_ptr<bool>();
   at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
     Scratch w(p);
+#if !defined(UAVMEC_STOP) || UAVMEC_STOP > 0
     for (int64_t n = begin; n < end; ++n) one_env(p, io, n, w);
+#endif
   });
   return out;
 }
