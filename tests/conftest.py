@@ -39,3 +39,23 @@ def needs_compile() -> None:
         _COMPILE_UNAVAILABLE.append(reason)
     if _COMPILE_UNAVAILABLE[0] is not None:
         pytest.skip(_COMPILE_UNAVAILABLE[0])
+
+
+_KERNEL_UNAVAILABLE: list[str | None] = []
+
+
+@pytest.fixture
+def needs_kernel(needs_compile) -> None:
+    """Skip, naming the reason, where the C++ CPU slot (``compile_slot=True`` on the CPU,
+    :mod:`uavmec.env.cpu_kernel`) cannot be built here (no C++ compiler or ninja)."""
+    if not _KERNEL_UNAVAILABLE:
+        reason = None
+        try:
+            from uavmec.env.cpu_kernel import load_kernel
+
+            load_kernel()
+        except Exception as exc:  # noqa: BLE001 — any failure means "cannot build here"
+            reason = f"the C++ slot cannot be built here ({type(exc).__name__}: {exc})"[:300]
+        _KERNEL_UNAVAILABLE.append(reason)
+    if _KERNEL_UNAVAILABLE[0] is not None:
+        pytest.skip(_KERNEL_UNAVAILABLE[0])

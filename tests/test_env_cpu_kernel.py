@@ -16,7 +16,7 @@ from test_env_batch_last import SCENARIOS, _rollout
 from uavmec import make_env
 from uavmec.env.cpu_kernel import CpuKernelSlot, kernel_params
 
-pytestmark = pytest.mark.usefixtures("needs_compile")
+pytestmark = pytest.mark.usefixtures("needs_kernel")
 
 
 def kernel_slot(env):

@@ -116,11 +116,13 @@ def test_step_tensors_equals_step():
 
 # ------------------------------------------------------------------ compiled
 @pytest.mark.parametrize("slot", ["kernel", "batch-first", "batch-last"])
-def test_compile_slot_matches_eager_100_slots(needs_compile, monkeypatch, slot):
+def test_compile_slot_matches_eager_100_slots(needs_compile, monkeypatch, slot, request):
     """Identical AoI, flags and rewards over 100+ slots (an auto-reset included), with
     each fast slot: the C++ kernel, or the compiled graph (4 envs take the batch-first
     one unless the threshold is 1). The fast env runs on its own state: float32
     roundings that differ from eager's would compound here."""
+    if slot == "kernel":
+        request.getfixturevalue("needs_kernel")
     monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1 if slot == "batch-last" else 64)
     eager = make_env(batch_size=(4,), seed=11)
     fast = make_env(batch_size=(4,), seed=11,
@@ -152,7 +154,7 @@ def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_com
     assert counters["stats"]["unique_graphs"] == graphs, "the fast slot recompiled"
 
 
-def test_kernel_matches_eager_other_scenario(needs_compile):
+def test_kernel_matches_eager_other_scenario(needs_kernel):
     """The C++ kernel on the scenario above and batch (3,), on its own state over 105
     slots with an auto-reset: the eager env's AoI, flags and rewards."""
     cfg = {"uav_compute": False, "noma_users": 1, "num_devices": 9, "hop1_subcarriers": 2,

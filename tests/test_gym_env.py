@@ -264,7 +264,7 @@ def test_lean_step_matches_torch_env_and_compile_slot(request) -> None:
         assert reward == float(nxt["bs", "reward"].item())
         assert truncated == bool(nxt["truncated"].item())
         td = nxt
-    request.getfixturevalue("needs_compile")
+    request.getfixturevalue("needs_kernel")
     fast = TwoHopAoIGymEnv(compile_slot=True, **SMALL)
     for a, b in zip(_trajectory(env, 4, actions), _trajectory(fast, 4, actions)):
         for key in ("uav", "bs", "state"):

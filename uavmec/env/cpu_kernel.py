@@ -41,11 +41,13 @@ INFO_KEYS = ("delivered", "collisions", "hop1_uav", "hop2_alloc", "hop2_power_w"
 
 
 CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512",
-          "--param=vect-partial-vector-usage=2")
+          "--param=vect-partial-vector-usage=2", "-fopenmp")
 """The kernel's compiler flags (GCC). No multiply-add contraction and no fast-math, so
 float32 ops round as torch's do; full-width vectors with masked tails, so loops over
 K = 15 or M·L = 15 run as one masked vector instead of a scalar remainder (-8 % per
-step, measured once). ``UAVMEC_KERNEL_CFLAGS`` appends flags (e.g. ``-g``, or the
+step, measured once); OpenMP, so that ``at::parallel_for`` splits the environments over
+torch's intra-op threads (without it the pragma is ignored and the loop runs on one).
+``UAVMEC_KERNEL_CFLAGS`` appends flags (e.g. ``-g``, or the
 ``-DUAVMEC_STOP=i`` profiling hook of the source)."""
 
 
@@ -57,6 +59,7 @@ def load_kernel() -> ModuleType:
     return cpp_extension.load(
         name="uavmec_slot_cpu", sources=[str(SOURCE)],
         extra_cflags=[*CFLAGS, *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
+        extra_ldflags=["-fopenmp"],
         verbose=os.environ.get("UAVMEC_KERNEL_VERBOSE") == "1")
 
 
