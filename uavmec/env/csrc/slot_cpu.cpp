@@ -17,7 +17,7 @@
 #include <ATen/Parallel.h>
 
 #include <algorithm>
-#if defined(__AVX512F__)
+#if defined(__AVX2__)
 #include <immintrin.h>
 #endif
 #include <cmath>
@@ -74,9 +74,9 @@ inline float rdiv(float c, float x) { return (1.f / x) * c; }
 inline float hnorm(float dx, float dy) { return std::sqrt(std::fma(dy, dy, dx * dx)); }
 
 // log2 and log1p over n contiguous floats with the SLEEF functions torch's AVX-512
-// kernels call (Vectorized<float>::log2 / log1p), 16 lanes at a time, so the results
-// are the eager env's bit for bit wherever its loops run vectorised (all but their
-// last < 32 elements, which use std::). Without AVX-512, std:: throughout.
+// kernels call (Vectorized<float>::log2 / log1p), 16 lanes at a time (8 with AVX2
+// only), so the results are the eager env's bit for bit wherever its loops run
+// vectorised (all but their last < 2 vectors, which use std::). Without AVX2, std::.
 #if defined(__AVX512F__)
 extern "C" __m512 Sleef_log2f16_u10(__m512);
 extern "C" __m512 Sleef_log1pf16_u10(__m512);
@@ -93,6 +93,21 @@ inline void log2_n(const float* in, float* out, int64_t n) { map16(in, out, n, S
 inline void log1p_n(const float* in, float* out, int64_t n) {
   map16(in, out, n, Sleef_log1pf16_u10);
 }
+#elif defined(__AVX2__)
+extern "C" __m256 Sleef_log2f8_u10(__m256);
+extern "C" __m256 Sleef_log1pf8_u10(__m256);
+template <typename Fn>
+inline void map8(const float* in, float* out, int64_t n, Fn fn) {
+  alignas(32) float buf[8];
+  for (int64_t i = 0; i < n; i += 8) {
+    const int64_t c = std::min<int64_t>(8, n - i);
+    for (int64_t j = 0; j < 8; ++j) buf[j] = j < c ? in[i + j] : 1.f;
+    _mm256_store_ps(buf, fn(_mm256_load_ps(buf)));
+    std::copy(buf, buf + c, out + i);
+  }
+}
+inline void log2_n(const float* in, float* out, int64_t n) { map8(in, out, n, Sleef_log2f8_u10); }
+inline void log1p_n(const float* in, float* out, int64_t n) { map8(in, out, n, Sleef_log1pf8_u10); }
 #else
 inline void log2_n(const float* in, float* out, int64_t n) {
   for (int64_t i = 0; i < n; ++i) out[i] = std::log2(in[i]);
@@ -603,8 +618,7 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   }
   float* ru = io.r_uav + n * M;
   if (p.voronoi) {
-    float own_sum[64], count[64];
-    TORCH_CHECK(M <= 64, "uavmec slot kernel: at most 64 UAVs");
+    float own_sum[64], count[64];  // M ≤ 64, checked in slot()
     for (int64_t m = 0; m < M; ++m) { own_sum[m] = 0.f; count[m] = 0.f; }
     for (int64_t k = 0; k < K; ++k) {
       int64_t near = 0;
@@ -641,6 +655,7 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
                                 const std::vector<double>& fp) {
   const Params p(ip, fp);
   TORCH_CHECK(s.size() == 16, "uavmec slot kernel: 16 state fields expected");
+  TORCH_CHECK(p.M <= 64, "uavmec slot kernel: at most 64 UAVs (num_uavs), got ", p.M);
   const int64_t N = s[0].size(0), M = p.M, K = p.K, L = p.L;
   for (const auto& x : s) TORCH_CHECK(x.is_contiguous() && x.device().is_cpu() && x.size(0) == N,
                                       "uavmec slot kernel: contiguous CPU [N, ...] state");
