@@ -156,56 +156,47 @@ def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repea
     return out
 
 
-def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
-    """Eager and ``compile_slot`` in one process, windows alternated: a ratio that load
-    drift between two separate runs cannot fake (see docs/performance.md)."""
-    steppers = {mode: _batched_stepper(batch, mode=mode, device=device)[1] for mode in BATCHED}
-    wins: dict[str, list[dict]] = {mode: [] for mode in BATCHED}
-    check = 1 if batch >= 1024 else 10
-    for _ in range(repeats):
-        for mode, step in steppers.items():
-            wins[mode] += _windows(step, seconds=seconds, repeats=1, check_every=check)
-    out = {mode: _summary(w, batch) for mode, w in wins.items()}
-    ratios = [(ea["wall_s"] / ea["steps"]) / (co["wall_s"] / co["steps"])  # speed-up per pair
-              for ea, co in zip(wins["eager"], wins["compile_slot"])]
-    return {**out, "compiled_over_eager_per_pair": ratios,
-            "compiled_over_eager": statistics.median(ratios)}
-
-
-def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
-    """``compile_slot`` with the batch-first and the batch-last compiled slot, one process,
-    windows alternated (docs/performance.md)."""
-    steppers = {"batch_first": _batched_stepper(batch, mode="compile_slot", device=device,
-                                                batch_last_min_envs=batch + 1,
-                                                slot="inductor")[1],
-                "batch_last": _batched_stepper(batch, mode="compile_slot", device=device,
-                                               batch_last_min_envs=1, slot="inductor")[1]}
+def _alternated(steppers: dict, batch: int, *, seconds: float, repeats: int, slow: str,
+                fast: str, ratio_key: str) -> dict:
+    """Windows of each stepper alternated in one process, ``repeats`` rounds: each one's
+    summary, and the speed-up of ``fast`` over ``slow`` per pair of windows and its median
+    (a ratio that load drift between two separate runs cannot fake, docs/performance.md)."""
     wins: dict[str, list[dict]] = {name: [] for name in steppers}
     for _ in range(repeats):
         for name, step in steppers.items():
             wins[name] += _windows(step, seconds=seconds, repeats=1,
                                    check_every=1 if batch >= 1024 else 10)
     out = {name: _summary(w, batch) for name, w in wins.items()}
-    ratios = [(f["wall_s"] / f["steps"]) / (b["wall_s"] / b["steps"])
-              for f, b in zip(wins["batch_first"], wins["batch_last"])]
-    return {**out, "batch_last_over_batch_first_per_pair": ratios,
-            "batch_last_over_batch_first": statistics.median(ratios)}
+    ratios = [(s["wall_s"] / s["steps"]) / (f["wall_s"] / f["steps"])
+              for s, f in zip(wins[slow], wins[fast])]
+    return {**out, f"{ratio_key}_per_pair": ratios, ratio_key: statistics.median(ratios)}
+
+
+def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
+    """Eager and ``compile_slot`` in one process, windows alternated."""
+    steppers = {mode: _batched_stepper(batch, mode=mode, device=device)[1] for mode in BATCHED}
+    return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="eager",
+                       fast="compile_slot", ratio_key="compiled_over_eager")
+
+
+def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
+    """``compile_slot="inductor"`` with the batch-first and the batch-last compiled slot,
+    one process, windows alternated."""
+    steppers = {"batch_first": _batched_stepper(batch, mode="compile_slot", device=device,
+                                                batch_last_min_envs=batch + 1,
+                                                slot="inductor")[1],
+                "batch_last": _batched_stepper(batch, mode="compile_slot", device=device,
+                                               batch_last_min_envs=1, slot="inductor")[1]}
+    return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="batch_first",
+                       fast="batch_last", ratio_key="batch_last_over_batch_first")
 
 
 def measure_slots(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
     """``compile_slot="kernel"`` and ``"inductor"`` in one process, windows alternated."""
     steppers = {name: _batched_stepper(batch, mode="compile_slot", device=device, slot=name)[1]
                 for name in ("kernel", "inductor")}
-    wins: dict[str, list[dict]] = {name: [] for name in steppers}
-    for _ in range(repeats):
-        for name, step in steppers.items():
-            wins[name] += _windows(step, seconds=seconds, repeats=1,
-                                   check_every=1 if batch >= 1024 else 10)
-    out = {name: _summary(w, batch) for name, w in wins.items()}
-    ratios = [(i["wall_s"] / i["steps"]) / (k["wall_s"] / k["steps"])
-              for k, i in zip(wins["kernel"], wins["inductor"])]
-    return {**out, "kernel_over_inductor_per_pair": ratios,
-            "kernel_over_inductor": statistics.median(ratios)}
+    return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="inductor",
+                       fast="kernel", ratio_key="kernel_over_inductor")
 
 
 def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
