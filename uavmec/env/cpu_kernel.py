@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import functools
 import os
+import shutil
+import sys
 from pathlib import Path
 from types import ModuleType
 
@@ -56,6 +58,9 @@ def load_kernel() -> ModuleType:
     """Build (first call in a machine's cache) and import the C++ slot."""
     from torch.utils import cpp_extension
 
+    env_bin = os.path.dirname(sys.executable)  # the venv's ninja (a dependency), if not on PATH
+    if shutil.which("ninja") is None and shutil.which("ninja", path=env_bin) is not None:
+        os.environ["PATH"] = env_bin + os.pathsep + os.environ.get("PATH", "")
     return cpp_extension.load(
         name="uavmec_slot_cpu", sources=[str(SOURCE)],
         extra_cflags=[*CFLAGS, *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
