@@ -115,6 +115,12 @@ def test_step_tensors_equals_step():
 
 
 # ------------------------------------------------------------------ compiled
+OTHER_SCENARIO = {"uav_compute": False, "noma_users": 1, "num_devices": 9,
+                  "hop1_subcarriers": 2, "hop2_subcarriers": 4, "uav_reward": "team",
+                  "shaping": "coverage"}
+"""Far from the default: relay-only, OFDMA, K = 9, F = 2, L = 4, team reward, shaping."""
+
+
 @pytest.mark.parametrize("slot", ["kernel", "batch-first", "batch-last"])
 def test_compile_slot_matches_eager_100_slots(needs_compile, monkeypatch, slot, request):
     """Identical AoI, flags and rewards over 100+ slots (an auto-reset included), with
@@ -140,8 +146,7 @@ def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_com
     so the auto-reset's new state does not change the strides it sees)."""
     from torch._dynamo.utils import counters
 
-    cfg = {"uav_compute": False, "noma_users": 1, "num_devices": 9, "hop1_subcarriers": 2,
-           "hop2_subcarriers": 4, "uav_reward": "team", "shaping": "coverage"}
+    cfg = OTHER_SCENARIO
     monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1)
     eager = make_env(batch_size=(3,), seed=5, **cfg)
     fast = make_env(batch_size=(3,), seed=5, compile_slot="inductor", **cfg)
@@ -157,8 +162,7 @@ def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_com
 def test_kernel_matches_eager_other_scenario(needs_kernel):
     """The C++ kernel on the scenario above and batch (3,), on its own state over 105
     slots with an auto-reset: the eager env's AoI, flags and rewards."""
-    cfg = {"uav_compute": False, "noma_users": 1, "num_devices": 9, "hop1_subcarriers": 2,
-           "hop2_subcarriers": 4, "uav_reward": "team", "shaping": "coverage"}
+    cfg = OTHER_SCENARIO
     eager = make_env(batch_size=(3,), seed=5, **cfg)
     fast = make_env(batch_size=(3,), seed=5, compile_slot=True, **cfg)
     assert fast.fast_slot == "kernel"

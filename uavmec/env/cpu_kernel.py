@@ -28,15 +28,15 @@ from types import ModuleType
 import torch
 from torch import Tensor
 
+from uavmec.env.batch_last import STATE_FEATURE_DIMS
 from uavmec.env.config import FINISH_TOL, KB_BITS, EnvConfig
 from uavmec.env.observations import hop1_rate_ref, hop2_log_ref
 from uavmec.env.state import EnvState
 
 SOURCE = Path(__file__).with_name("csrc") / "slot_cpu.cpp"
-STATE_FIELDS = ("t", "uav_xy", "uav_vel", "dev_xy", "stage", "remaining", "entry_work",
-                "entry_slot", "owner", "data_bits", "cycles", "gen_slot", "upload_gen",
-                "deliver_gen", "hop2_gain", "hop2_interference")
-"""The :class:`EnvState` fields in the kernel's order."""
+NEW_STATE_FIELDS = tuple(name for name in STATE_FEATURE_DIMS if name != "dev_xy")
+"""The :class:`EnvState` fields the kernel returns, in its order (it reads all of them, in
+:data:`~uavmec.env.batch_last.STATE_FEATURE_DIMS` order; the devices do not move)."""
 INFO_KEYS = ("delivered", "collisions", "hop1_uav", "hop2_alloc", "hop2_power_w", "hop2_bits",
              "uav_backlog_cycles", "hop2_backlog_bits", "bs_backlog_cycles")
 """The slot's info entries, in the order of :meth:`TwoHopAoIEnv.simulate_slot`."""
@@ -118,9 +118,7 @@ class CpuKernelSlot:
         def flat(x: Tensor, dims: int) -> Tensor:
             return x.reshape(n, *x.shape[x.dim() - dims:]).contiguous()
 
-        fields = [flat(s.t, 0), flat(s.uav_xy, 2), flat(s.uav_vel, 2), flat(s.dev_xy, 2)]
-        fields += [flat(getattr(s, name), 1) for name in STATE_FIELDS[4:14]]
-        fields += [flat(s.hop2_gain, 2), flat(s.hop2_interference, 2)]
+        fields = [flat(getattr(s, name), dims) for name, dims in STATE_FEATURE_DIMS.items()]
         fade_u, task_u = randomness
         if self._slot is None:
             self._slot = load_kernel().slot
@@ -128,25 +126,21 @@ class CpuKernelSlot:
                          self._ints, self._floats)
         if batch != (n,):
             out = [x.reshape((*batch, *x.shape[1:])) for x in out]
-        (t, uav_xy, uav_vel, stage, remaining, entry_work, entry_slot, owner, data_bits, cycles,
-         gen_slot, upload_gen, deliver_gen, gain2, interference) = out[:15]
-        state = EnvState(t=t, uav_xy=uav_xy, uav_vel=uav_vel, dev_xy=s.dev_xy, stage=stage,
-                         remaining=remaining, entry_work=entry_work, entry_slot=entry_slot,
-                         owner=owner, data_bits=data_bits, cycles=cycles, gen_slot=gen_slot,
-                         upload_gen=upload_gen, deliver_gen=deliver_gen, hop2_gain=gain2,
-                         hop2_interference=interference)
+        state = EnvState(**dict(zip(NEW_STATE_FIELDS, out[:15])), dev_xy=s.dev_xy)
         info = dict(zip(INFO_KEYS, out[15:24]))
         aoi_uav, aoi_bs, uav_obs, bs_obs, global_state, r_uav, r_bs, truncated = out[24:]
         if self.obs_dtype != torch.float32:
             uav_obs, bs_obs, global_state = (x.to(self.obs_dtype)
                                              for x in (uav_obs, bs_obs, global_state))
         result = {f"info.{key}": v for key, v in info.items()}
-        result.update({"info.aoi_uav": aoi_uav, "info.aoi_bs": aoi_bs, "info.uav_pos": uav_xy,
-                       "info.dev_pos": s.dev_xy, "info.stage": stage, "info.owner": owner,
+        result.update({"info.aoi_uav": aoi_uav, "info.aoi_bs": aoi_bs,
+                       "info.uav_pos": state.uav_xy, "info.dev_pos": s.dev_xy,
+                       "info.stage": state.stage, "info.owner": state.owner,
                        "uav.observation": uav_obs, "bs.observation": bs_obs,
                        "state": global_state, "uav.reward": r_uav, "bs.reward": r_bs,
                        "truncated": truncated})
         return state, info, result
 
 
-__all__ = ["CpuKernelSlot", "INFO_KEYS", "STATE_FIELDS", "kernel_params", "load_kernel"]
+__all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "kernel_params",
+           "load_kernel"]

@@ -28,10 +28,10 @@ from uavmec.physics import (allocate_subcarriers, bs_cpu_shares, channel_gain, f
 
 INFO_KEYS = ("aoi_uav", "aoi_bs", "delivered", "uav_pos", "collisions")
 BATCH_LAST_MIN_ENVS = 64
-"""From this many envs, ``compile_slot=True`` compiles the batch-last slot
-(:mod:`uavmec.env.batch_last`: 1.47x the batch-first compiled slot at B = 4096, 1.05x
-at B = 64); below, the batch-first slot, whose fewer per-call layout steps make it
-faster at B = 1 (1.3x). Measured in docs/performance.md."""
+"""From this many envs, ``compile_slot="inductor"`` (and ``True`` off the CPU) compiles
+the batch-last slot (:mod:`uavmec.env.batch_last`: 1.47x the batch-first compiled slot at
+B = 4096, 1.05x at B = 64); below, the batch-first slot, whose fewer per-call layout
+steps make it faster at B = 1 (1.3x). Measured in docs/performance.md."""
 OBSERVATION_KEYS = ("uav.observation", "bs.observation", "state")
 """The flat keys (:meth:`TwoHopAoIEnv.step_tensors`) that ``obs_dtype`` applies to."""
 OBS_DTYPES: dict[str, torch.dtype] = {"float32": torch.float32, "float16": torch.float16,
@@ -547,11 +547,12 @@ class TwoHopAoIEnv(EnvBase):
 
         Eager, the hop-1 rates and coverage at the new positions, computed by the
         slot, are reused by the UAV observation (11 % faster at B = 4096); compiled
-        (``compile_slot=True`` with fewer than :data:`BATCH_LAST_MIN_ENVS` envs),
+        (``compile_slot="inductor"`` with fewer than :data:`BATCH_LAST_MIN_ENVS` envs),
         recomputing them inside the fused graph measured faster, so they are dropped
-        and recomputed. From :data:`BATCH_LAST_MIN_ENVS` envs ``compile_slot=True``
-        runs :class:`~uavmec.env.batch_last.BatchLastSlot` instead: the same values from
-        the batch-last transcription of :mod:`uavmec.env.batch_last`.
+        and recomputed. The other fast slots give the same values from their own
+        transcriptions: :class:`~uavmec.env.batch_last.BatchLastSlot` (``"inductor"``
+        from :data:`BATCH_LAST_MIN_ENVS` envs) and
+        :class:`~uavmec.env.cpu_kernel.CpuKernelSlot` (``"kernel"``, ``True`` on the CPU).
         """
         state, info = self.simulate_slot(s, uav_a, bs_a, randomness)
         reuse = {"hop1_bits": info.pop("_hop1_bits"), "covered": info.pop("_covered")}

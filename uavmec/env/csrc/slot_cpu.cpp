@@ -155,10 +155,9 @@ struct Scratch {
   int64_t sum_len;
   // int32 masks: a store through uint8_t (a char type) may alias anything, which makes
   // the compiler reload every pointer after it and stops vectorisation
-  std::vector<int32_t> blocked, eligible, holders, busy3, alloc, served1, queued;
-  std::vector<int64_t> best_uav, server, key;
-  std::vector<int32_t> server32, key_order;
-  std::vector<int32_t> has_pair, best_uav32;
+  std::vector<int32_t> blocked, eligible, holders, busy3, alloc, served1, best_uav, server,
+      key_order;
+  std::vector<int64_t> key;
   std::vector<float> dev_x, dev_y;
   Scratch(const Params& p) {
     const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1;
@@ -170,10 +169,9 @@ struct Scratch {
     sum_len = std::max({K, M, L});
     sums.resize(4 * sum_len);
     blocked.resize(M); eligible.resize(M * K); holders.resize(M); busy3.resize(M);
-    alloc.resize(M * L); served1.resize(K); queued.resize(K);
-    best_uav.resize(K); server.resize(K); key.resize(K);
-    server32.resize(K); key_order.resize(K);
-    has_pair.resize(K); best_uav32.resize(K); dev_x.resize(K); dev_y.resize(K);
+    alloc.resize(M * L); served1.resize(K);
+    best_uav.resize(K); server.resize(K); key.resize(K); key_order.resize(K);
+    dev_x.resize(K); dev_y.resize(K);
   }
 };
 
@@ -279,9 +277,9 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   for (int64_t j = 0; j < M * K; ++j) w.rate1[j] = p.hop1_bw * w.lg[j] * p.slot;
   for (int64_t k = 0; k < K; ++k) {  // each device's best eligible UAV (first maximum)
     float best = w.eligible[k] ? ua[2 + k] : lowest;
-    int64_t bu = 0;
+    int32_t bu = 0;
     bool has = w.eligible[k];
-    for (int64_t m = 1; m < M; ++m) {
+    for (int32_t m = 1; m < static_cast<int32_t>(M); ++m) {
       const bool e = w.eligible[m * K + k];
       const float v = e ? ua[m * A + 2 + k] : lowest;
       has = has || e;
@@ -295,12 +293,8 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   int64_t* hop1 = io.hop1_uav + n * K;
   int64_t n_pairs = 0;
   for (int64_t k = 0; k < K; ++k) n_pairs += w.served1[k];
-  int32_t* has = w.has_pair.data();
-  int32_t* bu32 = w.best_uav32.data();
-  for (int64_t k = 0; k < K; ++k) {
-    has[k] = w.served1[k];
-    bu32[k] = static_cast<int32_t>(w.best_uav[k]);
-  }
+  const int32_t* has = w.served1.data();  // has a pair, until overwritten below
+  const int32_t* bu32 = w.best_uav.data();
   const float* best = w.best.data();
   for (int64_t k = 0; k < K; ++k) {
     int32_t rank = 0;
@@ -426,8 +420,8 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     }
   }
   for (int64_t k = 0; k < K; ++k) {
-    w.queued[k] = stage[k] != STAGE_UPLOAD && owner[k] >= 0;
-    w.server[k] = w.queued[k] ? owner[k] * 4 + stage[k] : -1;
+    const bool queued = stage[k] != STAGE_UPLOAD && owner[k] >= 0;
+    w.server[k] = queued ? static_cast<int32_t>(owner[k] * 4 + stage[k]) : -1;
     w.key[k] = entry_slot[k] * K + k;
   }
   // FIFO order within a server: entry slot, ties by device index (the key above), as the
@@ -436,18 +430,17 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     int32_t r = 0;
     for (int64_t j = 0; j < K; ++j) r += w.key[j] < w.key[k];
     w.key_order[k] = r;
-    w.server32[k] = static_cast<int32_t>(w.server[k]);
   }
   float* rem = io.o_remaining + n * K;
   for (int64_t k = 0; k < K; ++k) {
     float served = 0.f;
     if (w.served1[k]) {
       served = std::min(w.rate1[hop1[k] * K + k], rem_in[k]);
-    } else if (w.queued[k]) {
+    } else if (w.server[k] >= 0) {  // queued
       float ahead = 0.f;
-      const int32_t sk = w.server32[k], ok = w.key_order[k];
+      const int32_t sk = w.server[k], ok = w.key_order[k];
       for (int64_t j = 0; j < K; ++j) {
-        const int32_t before = (w.server32[j] == sk) & (w.key_order[j] < ok);  // sk ≥ 0: queued
+        const int32_t before = (w.server[j] == sk) & (w.key_order[j] < ok);  // sk ≥ 0: queued
         ahead += before ? rem_in[j] : 0.f;
       }
       const float cap = w.cap[w.server[k]];
