@@ -34,6 +34,7 @@ from uavmec.models.critics import CRITIC_ARCHS
 from uavmec.models.stacked import StackedLinear
 from uavmec.objectives import FRLLoss, MADDPGLoss, TwoGroupLoss
 from uavmec.objectives.federation import Federation
+from uavmec.training.optim import adam
 
 ALGOS: tuple[str, ...] = ("frl", "maddpg")
 """Algorithms :func:`make_learner` builds."""
@@ -47,16 +48,6 @@ def pre_tanh_penalty(*actions: torch.Tensor) -> torch.Tensor:
     """
     terms = [torch.atanh(a.clamp(-1 + 1e-6, 1 - 1e-6)).pow(2).mean() for a in actions]
     return torch.stack(terms).mean()
-
-
-def adam(params: list[torch.nn.Parameter], *, lr: float) -> torch.optim.Adam:
-    """Adam over ``params``, fused (one kernel for all tensors) where torch has it (CPU, CUDA).
-
-    On a CPU torch's default is the per-tensor loop, which costs ≈ 3× the fused step at the
-    sizes trained here (``docs/performance.md``); the maths is the same.
-    """
-    fused = all(p.device.type in ("cpu", "cuda") and p.dtype.is_floating_point for p in params)
-    return torch.optim.Adam(params, lr=lr, fused=fused or None)
 
 
 class ForeachSoftUpdate(SoftUpdate):
