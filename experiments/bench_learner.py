@@ -15,12 +15,15 @@ Usage::
 
     python experiments/bench_learner.py [--algo frl maddpg] [--net quick paper]
         [--learning default|quick|quick_prior] [--batch N] [--seconds 10] [--threads 1]
-        [--json] [--breakdown U] [--reference] [--out results/bench_learner.json]
+        [--json] [--breakdown U] [--reference] [--compile] [--out results/bench_learner.json]
 
 ``--reference`` (FRL, ``--learning default``) also times the plain-PyTorch FRL update of
 ``experiments/reference_learner.py`` on the same batch, from the same weights, in the same
 run, interleaved with the learner (``--repeats`` rounds of each, the median kept), and adds
 ``reference_updates_per_s`` and ``speedup`` (learner / reference) to the row.
+
+``--compile`` times the learner with ``compile_update=True`` (both losses through
+``torch.compile``; compiled during the warm-up, which is not timed).
 
 ``--breakdown U`` also times the parts of U updates (loss methods, each optimizer step
 with its backward pass, the soft update; ms per update; nested methods are inside their
@@ -118,9 +121,11 @@ def breakdown(learner: Any, batch: Any, updates: int) -> dict[str, float]:
     return {k: 1e3 * v / updates for k, v in times.items()}
 
 
-def make(algo: str, net: str, learning: str, batch_size: int) -> tuple[Any, Any]:
+def make(algo: str, net: str, learning: str, batch_size: int,
+         compile_update: bool = False) -> tuple[Any, Any]:
     """A fresh learner and its synthetic batch."""
     cfg, hyper = learner_options(algo, learning)
+    hyper["compile_update"] = compile_update
     gen = torch.Generator().manual_seed(0)
     batch = fake_batch(cfg, batch_size, generator=gen)
     learner = make_learner(algo, cfg, net=NETS[net], seed=0, **hyper)
@@ -184,6 +189,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                    help="also time the parts of U updates (ms per update)")
     p.add_argument("--reference", action="store_true",
                    help="also time the plain-PyTorch FRL reference (FRL, --learning default)")
+    p.add_argument("--compile", action="store_true",
+                   help="the learner with compile_update=True (torch.compile of both losses)")
     p.add_argument("--repeats", type=int, default=5,
                    help="interleaved rounds with --reference (median)")
     p.add_argument("--out", default="results/bench_learner.json")
@@ -201,8 +208,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for net in a.net:
         for algo in a.algo:
             batch = a.batch or BATCH[net]
-            learner, data = make(algo, net, a.learning, batch)
-            row = {"net": net, "algo": algo, "learning": a.learning, "batch": batch}
+            learner, data = make(algo, net, a.learning, batch, compile_update=a.compile)
+            row = {"net": net, "algo": algo, "learning": a.learning, "batch": batch,
+                   "compile_update": a.compile}
             if a.reference:
                 rate, ref_rate = measure_pair(learner, reference_for(learner), data, a.seconds,
                                               a.repeats)

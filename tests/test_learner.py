@@ -244,3 +244,40 @@ def test_checkpoints_of_multiagentmlp_networks_still_load() -> None:
     fresh.load_state_dict({**old, "loss": old_loss})
     for a, b in zip(fresh.loss.state_dict().values(), state["loss"].values()):
         assert torch.equal(a, b)
+
+
+def test_compile_update_must_be_a_bool() -> None:
+    with pytest.raises(ValueError, match="compile_update"):
+        make_learner("frl", CFG, net=NET, compile_update="yes")
+    assert make_learner("maddpg", CFG, net=NET, seed=0).compile_update is False
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ALGOS)
+def test_compiled_update_matches_eager(algo: str) -> None:
+    """``compile_update=True`` against the eager learner from the same weights and seeds
+    (so the smoothing noise is drawn alike), over 4 updates: every logged loss and the
+    gradient of every parameter that the last optimizer steps left, to 1e-5; the weights
+    to 1e-4 (Adam divides by √v, which turns a rounding difference in a near-zero
+    gradient into up to ≈ lr·0.01 = 1e-5 per step)."""
+    batch = fake_batch(CFG, 16, generator=torch.Generator().manual_seed(1))
+    eager = make_learner(algo, CFG, net=NET, seed=0)
+    compiled = make_learner(algo, CFG, net=NET, seed=0, compile_update=True)
+    params = [(a, b) for a, b in zip(eager.loss.parameters(), compiled.loss.parameters())]
+    for i in range(4):
+        torch.manual_seed(10 + i)
+        logs_eager = eager.update(batch)
+        torch.manual_seed(10 + i)
+        logs_compiled = compiled.update(batch)
+        assert logs_eager.keys() == logs_compiled.keys()
+        for key, value in logs_eager.items():
+            assert logs_compiled[key] == pytest.approx(value, rel=1e-5, abs=1e-5), key
+        grads = [(a.grad, b.grad) for a, b in params if a.grad is not None]
+        assert grads and all(b is not None for _, b in grads)
+        for a, b in grads:
+            torch.testing.assert_close(b, a, rtol=1e-5, atol=1e-5)
+    assert eager.actor_updates == compiled.actor_updates > 0
+    ours, theirs = eager.loss.state_dict(), compiled.loss.state_dict()
+    for key, value in ours.items():
+        if value.dtype.is_floating_point:
+            torch.testing.assert_close(theirs[key], value, rtol=0, atol=1e-4, msg=key)

@@ -105,6 +105,11 @@ class Learner:
         policy_delay: critic steps per actor step (d ≥ 1).
         federation: rounds of UAV-actor mixing, or ``None`` for none.
         max_grad_norm: clip each optimizer's gradient to this global 2-norm; ``None`` = off.
+        compile_update: run the two losses through ``torch.compile`` (their forward and,
+            through AOTAutograd, their backward), compiled at the first update. The same
+            values to float rounding: the smoothing noise is drawn by eager torch
+            (inductor's ``fallback_random``), so a seed gives the same noise. Measured
+            slower than eager on a 2-core CPU (``docs/performance.md``); for CUDA.
 
     Examples:
         >>> cfg = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
@@ -116,7 +121,10 @@ class Learner:
     def __init__(self, loss: TwoGroupLoss, *, critic_lr: float = 1e-3, actor_lr: float = 1e-4,
                  tau: float = 5e-4, policy_delay: int = 1, federation: Federation | None = None,
                  max_grad_norm: float | None = None, action_reg: float = 0.0,
-                 target_update: str = "actor", critic_warmup: int = 0) -> None:
+                 target_update: str = "actor", critic_warmup: int = 0,
+                 compile_update: bool = False) -> None:
+        if not isinstance(compile_update, bool):
+            raise ValueError(f"compile_update must be true or false, got {compile_update!r}")
         if isinstance(policy_delay, bool) or not isinstance(policy_delay, int) or policy_delay < 1:
             raise ValueError(f"policy_delay must be an integer ≥ 1, got {policy_delay!r}")
         if not 0.0 < tau <= 1.0:
@@ -132,6 +140,8 @@ class Learner:
             raise ValueError(f"critic_warmup must be an integer ≥ 0, got {critic_warmup!r}")
         self.target_update = target_update
         self.critic_warmup = critic_warmup
+        self.compile_update = compile_update
+        self._compiled: dict[str, Any] = {}
         # read by the training loop (set by make_learner from the algo config)
         self.n_step = 1                              # n of the n-step returns in the replay
         self.prior = "none"                          # heuristic the actors are residual on
@@ -155,6 +165,17 @@ class Learner:
         return self.loss.policy
 
     # ----------------------------------------------------------- one update
+    def _loss_fn(self, name: str):
+        """The loss module's ``name`` (``critic_loss``/``actor_loss``), compiled once if
+        ``compile_update``."""
+        if not self.compile_update:
+            return getattr(self.loss, name)
+        fn = self._compiled.get(name)
+        if fn is None:
+            fn = self._compiled[name] = torch.compile(getattr(self.loss, name),
+                                                      options={"fallback_random": True})
+        return fn
+
     def _step(self, optim: torch.optim.Optimizer, loss: torch.Tensor) -> float | None:
         optim.zero_grad(set_to_none=True)
         loss.backward()
@@ -176,7 +197,7 @@ class Learner:
             ``actor_updated`` and ``federated`` (0.0 or 1.0) and grad norms if clipped.
         """
         logs: dict[str, float] = {}
-        critic_out = self.loss.critic_loss(batch)
+        critic_out = self._loss_fn("critic_loss")(batch)
         norm = self._step(self.critic_optim, critic_out["loss_critic"])
         self.critic_updates += 1
         logs.update({k: float(v.detach()) for k, v in critic_out.items()})
@@ -187,7 +208,7 @@ class Learner:
         if self.target_update == "critic":
             self.target_updater.step()
         if self.critic_updates > self.critic_warmup and self.critic_updates % self.policy_delay == 0:
-            actor_out = self.loss.actor_loss(batch)
+            actor_out = self._loss_fn("actor_loss")(batch)
             total = actor_out["loss_actor"]
             if self.action_reg > 0:
                 reg = self.action_reg * self.action_penalty(batch)
@@ -333,7 +354,7 @@ _COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
            "critic_arch": "mlp",
            "target_update": "actor", "critic_warmup": 0, "score_head": "mlp", "move_head": "mlp",
            "prior": "none", "prior_scale": 0.5, "learn": "all", "score_centring": False,
-           "prefill_greedy": 0, "prefill_random": 0}
+           "prefill_greedy": 0, "prefill_random": 0, "compile_update": False}
 _DEFAULTS: dict[str, dict[str, Any]] = {
     "maddpg": {**_COMMON, "policy_delay": 1},
     "frl": {**_COMMON, "policy_delay": 2, "federation_every": 10, "federation_weight": 0.5,
@@ -431,7 +452,8 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
                       policy_delay=int(hp["policy_delay"]), federation=federation,
                       action_reg=float(hp["action_reg"]),
                       max_grad_norm=hp["max_grad_norm"], target_update=str(hp["target_update"]),
-                      critic_warmup=int(hp["critic_warmup"]))
+                      critic_warmup=int(hp["critic_warmup"]),
+                      compile_update=hp["compile_update"])
     learner.n_step = int(hp["n_step"])
     learner.prior = str(hp["prior"])
     learner.prefill = {"greedy": int(hp["prefill_greedy"]), "random": int(hp["prefill_random"])}
