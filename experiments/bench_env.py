@@ -32,6 +32,11 @@ measures the machine's copy bandwidth (``dst.copy_(src)``, read + write bytes pe
 second, at the size of one B=4096 step's traffic and at 512 MB), so the distance
 of a rate to the bandwidth limit is a number.
 
+Random numbers: every env-step draws uniform numbers from torch's CPU generator (the
+env's fading and task arrivals, and this benchmark's actions), which fills them one at a
+time; the run measures that generator's rate, so the rate it alone allows is a number too
+(``rng_limit``).
+
 Usage: ``python experiments/bench_env.py [--modes eager compile_slot facade facade_compiled
 interleaved layouts]
 [--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 1] [--obs-dtype float32]
@@ -78,9 +83,9 @@ def interface_bytes(env, td_out) -> int:
     def nbytes(x) -> int:
         return x.numel() * x.element_size()
 
-    c, envs = env.cfg, max(1, env.batch_size.numel())
+    envs = max(1, env.batch_size.numel())
     state = sum(nbytes(v) for v in env.state.as_dict().values())
-    randomness = 4 * envs * (c.num_uavs * c.hop2_subcarriers + 2 * c.num_devices)  # float32
+    randomness = 4 * envs * random_numbers_per_env_step(env.cfg)["slot"]  # float32
     outputs = sum(nbytes(v) for v in td_out.get("next").values(True, True))
     actions = nbytes(td_out.get(("uav", "action"))) + nbytes(td_out.get(("bs", "action")))
     return 2 * state + outputs + actions + randomness
@@ -234,6 +239,33 @@ def _summary(wins: list[dict], batch: int) -> dict:
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
+def random_numbers_per_env_step(cfg) -> dict[str, int]:
+    """Uniform numbers one env-step draws: ``slot`` (the env's own, ``draw_slot_randomness``:
+    fading ``M·L`` if on, new tasks ``2·K``) and ``bench_actions`` (this benchmark's uniform
+    actions, ``M·A_U + A_B``)."""
+    slot = (cfg.num_uavs * cfg.hop2_subcarriers if cfg.fading else 0) + 2 * cfg.num_devices
+    return {"slot": slot, "bench_actions": cfg.num_uavs * cfg.uav_action_dim + cfg.bs_action_dim}
+
+
+def rng_rate(*, threads: int, numbers: int, seconds: float = 1.0) -> dict:
+    """Measured ``torch.rand(numbers, generator=g)`` rate (torch's CPU generator, what the env
+    and this benchmark draw with), numbers per second, median of 5 windows."""
+    import torch
+
+    torch.set_num_threads(threads)
+    gen = torch.Generator().manual_seed(0)
+    torch.rand(numbers, generator=gen)
+    rates = []
+    for _ in range(5):
+        reps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds / 5:
+            torch.rand(numbers, generator=gen)
+            reps += 1
+        rates.append(numbers * reps / (time.perf_counter() - t0))
+    return {"numbers": numbers, "threads": threads, "numbers_per_s": statistics.median(rates),
+            "loadavg": os.getloadavg()}
+
+
 def copy_bandwidth(*, threads: int, sizes_mb: tuple[float, ...], seconds: float = 1.0) -> list[dict]:
     """Measured ``dst.copy_(src)`` bandwidth, (read + written) bytes / s, median of 5 windows."""
     import torch
@@ -349,13 +381,22 @@ def main() -> None:
     bw = copy_bandwidth(threads=a.threads, sizes_mb=(32.0, 512.0)) if a.device == "cpu" else []
     for r in bw:
         print(f"copy bandwidth {r['size_mb']:6.0f} MB: {r['gb_per_s']:6.1f} GB/s (read + write)")
+    from uavmec.env.config import EnvConfig
+
+    draws = random_numbers_per_env_step(EnvConfig())
+    rng = (rng_rate(threads=a.threads, numbers=4096 * sum(draws.values()))
+           if a.device == "cpu" else None)
+    if rng is not None:
+        print(f"torch.rand: {1e9 / rng['numbers_per_s']:.2f} ns/number at "
+              f"{rng['numbers']:,} numbers per call")
     summary = {"command": command, "device": a.device, "threads": a.threads,
                "machine": platform.platform(), "processor": platform.processor() or None,
                "cpu_count": os.cpu_count(), "python": platform.python_version(),
                "torch": __import__("torch").__version__,
                "note": "shared machine: rates are wall-clock medians with the load average "
                        "recorded per row; env_steps_per_cpu_s is less sensitive to load",
-               "copy_bandwidth": bw, "rows": rows, "ratios_4096_over_1": {}, "bandwidth_limit": {}}
+               "copy_bandwidth": bw, "rng": rng, "random_numbers_per_env_step": draws,
+               "rows": rows, "ratios_4096_over_1": {}, "bandwidth_limit": {}, "rng_limit": {}}
     for mode in BATCHED:
         rate = {r["batch"]: r for r in rows if r["mode"] == mode}
         if 1 in rate and 4096 in rate:
@@ -374,6 +415,20 @@ def main() -> None:
             print(f"{mode}: {r['bytes_per_env_step']:.0f} B/env-step at the interface → the copy "
                   f"bandwidth allows {lim['env_steps_per_s_at_copy_bandwidth']:,.0f} env-steps/s; "
                   f"measured uses {100 * lim['fraction_of_bandwidth_used']:.1f}% of it")
+        if 4096 in rate and rng is not None:
+            r, per_s = rate[4096], rng["numbers_per_s"]
+            total = sum(draws.values())
+            summary["rng_limit"][mode] = {
+                "env_steps_per_s_at_rng_rate": per_s / total,
+                "env_steps_per_s_at_rng_rate_slot_only": per_s / draws["slot"],
+                "fraction_of_step_drawing": r["env_steps_per_s"] * total / per_s,
+            }
+            lim = summary["rng_limit"][mode]
+            print(f"{mode}: {total} uniform numbers/env-step ({draws['slot']} the env's, "
+                  f"{draws['bench_actions']} the benchmark's actions) → torch's generator alone "
+                  f"allows {lim['env_steps_per_s_at_rng_rate']:,.0f} env-steps/s "
+                  f"({lim['env_steps_per_s_at_rng_rate_slot_only']:,.0f} for the env's own); "
+                  f"drawing is {100 * lim['fraction_of_step_drawing']:.0f}% of the measured step")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(summary, indent=2))

@@ -12,8 +12,11 @@ The C++ source is compiled on first use by :func:`torch.utils.cpp_extension.load
 (a C++ compiler and ninja are needed; the build is cached under
 ``TORCH_EXTENSIONS_DIR``, default ``~/.cache/torch_extensions``). It is built with
 :data:`CFLAGS` (GCC; no multiply-add fusion, so float32 results round like the
-tensor code's); ``tests/test_env_cpu_kernel.py`` holds it equal to the eager env on
-every scenario family of the sweeps.
+tensor code's) and calls torch itself for the one op whose rounding depends on the CPU
+(the UAV–BS distance's ``sqrt``, MKL's on an MKL build): every env's motion first, then
+``at::sqrt_`` on the squared distances, then the rest of every env's slot.
+``tests/test_env_cpu_kernel.py`` holds it equal to the eager env on every scenario family
+of the sweeps.
 """
 
 from __future__ import annotations

@@ -191,31 +191,17 @@ struct Io {
   int64_t* hop1_uav;
   float *hop2_power, *hop2_bits, *b1, *b2, *b3, *aoi_uav, *aoi_bs, *uav_obs, *bs_obs, *state,
       *r_uav, *r_bs;
+  // the UAV–BS distances [N, M]: squared by move_env, square-rooted by torch between the
+  // two passes (eager's torch.sqrt, see slot()), read by serve_env
+  float* hop2_dist;
 };
 
-void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
-  const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, AB = M * L + M;
-  const int64_t OU = 8 * K + 2 * M + 5, OB = K + 2 * M * L + 3 * M + 1;
-  const int64_t S = K * (9 + M) + 7 * M + 2 * M * L + 1;
-  const float lowest = std::numeric_limits<float>::lowest();  // torch.finfo(float32).min
-
-  const int64_t t = io.t[n];
-  const float* oxy = io.uav_xy + n * M * 2;
-  const float* dxy = io.dev_xy + n * K * 2;
-  const int64_t* stage = io.stage + n * K;
-  const int64_t* owner = io.owner + n * K;
-  const int64_t* entry_slot = io.entry_slot + n * K;
-  const int64_t* gen_slot = io.gen_slot + n * K;
-  const float* rem_in = io.remaining + n * K;
-  const float* entry_work = io.entry_work + n * K;
-  const float* data_bits = io.data_bits + n * K;
-  const float* cycles = io.cycles + n * K;
-  const float* bsa = io.bs_a + n * AB;
-  const float* fade_u = io.fade_u + n * M * L;
-  const float* task_u = io.task_u + n * K * 2;
-  float* ua = w.ua.data();
-  for (int64_t j = 0; j < M * A; ++j) ua[j] = clamp1(io.uav_a[n * M * A + j]);
-
+// Pass 1 of one_env: step 1 (SPEC §9, physics.move_uavs) from the clamped actions in w.ua;
+// writes positions, velocities, collisions and the squared UAV–BS distances.
+void move_uavs(const Params& p, const Io& io, int64_t n, Scratch& w, const float* oxy) {
+  const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1;
+  const float* ua = w.ua.data();
+  float* o_xy = io.o_uav_xy + n * M * 2;
   // 1. move the UAVs (SPEC §9 step 1, physics.move_uavs)
   for (int64_t m = 0; m < M; ++m) {
     const float dx = ua[m * A] * p.max_step, dy = ua[m * A + 1] * p.max_step;
@@ -241,13 +227,54 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
       w.y[m] = w.blocked[m] ? oxy[2 * m + 1] : w.py[m];
     }
   }
-  float* o_xy = io.o_uav_xy + n * M * 2;
   float* o_vel = io.o_uav_vel + n * M * 2;
   for (int64_t m = 0; m < M; ++m) {
     o_xy[2 * m] = w.x[m]; o_xy[2 * m + 1] = w.y[m];
     o_vel[2 * m] = (w.x[m] - oxy[2 * m]) / p.max_step;
     o_vel[2 * m + 1] = (w.y[m] - oxy[2 * m + 1]) / p.max_step;
     io.collisions[n * M + m] = w.blocked[m] != 0;
+    // physics.uav_bs_distance before its torch.sqrt: ((xy − bs)²).sum(−1) + Δh²
+    const float ex = w.x[m] - p.bs_x, ey = w.y[m] - p.bs_y;
+    io.hop2_dist[n * M + m] = (ex * ex + ey * ey) + p.dz2;
+  }
+}
+
+// One environment's slot in two passes (slot() runs every env's first, then at::sqrt_ on
+// the UAV–BS distances, then every env's second): pass 1 moves the UAVs, writes their
+// positions, velocities and collisions and the squared UAV–BS distances; pass 2 reads the
+// positions back and does the rest of the slot.
+void one_env(const Params& p, const Io& io, int64_t n, Scratch& w, int pass) {
+  const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, AB = M * L + M;
+  const int64_t OU = 8 * K + 2 * M + 5, OB = K + 2 * M * L + 3 * M + 1;
+  const int64_t S = K * (9 + M) + 7 * M + 2 * M * L + 1;
+  const float lowest = std::numeric_limits<float>::lowest();  // torch.finfo(float32).min
+
+  const int64_t t = io.t[n];
+  const float* oxy = io.uav_xy + n * M * 2;
+  const float* dxy = io.dev_xy + n * K * 2;
+  const int64_t* stage = io.stage + n * K;
+  const int64_t* owner = io.owner + n * K;
+  const int64_t* entry_slot = io.entry_slot + n * K;
+  const int64_t* gen_slot = io.gen_slot + n * K;
+  const float* rem_in = io.remaining + n * K;
+  const float* entry_work = io.entry_work + n * K;
+  const float* data_bits = io.data_bits + n * K;
+  const float* cycles = io.cycles + n * K;
+  const float* bsa = io.bs_a + n * AB;
+  const float* fade_u = io.fade_u + n * M * L;
+  const float* task_u = io.task_u + n * K * 2;
+  float* ua = w.ua.data();
+  for (int64_t j = 0; j < M * A; ++j) ua[j] = clamp1(io.uav_a[n * M * A + j]);
+
+  if (pass == 1) {
+    move_uavs(p, io, n, w, oxy);
+    return;
+  }
+  const float* o_xy = io.o_uav_xy + n * M * 2;  // what pass 1 wrote
+  const float* o_vel = io.o_uav_vel + n * M * 2;
+  for (int64_t m = 0; m < M; ++m) {
+    w.x[m] = o_xy[2 * m]; w.y[m] = o_xy[2 * m + 1];
+    w.blocked[m] = io.collisions[n * M + m] ? 1 : 0;
   }
 
 #if defined(UAVMEC_STOP) && UAVMEC_STOP == 1
@@ -348,8 +375,7 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
     for (int64_t j = 0; j < M * L; ++j) fade[j] = 1.f;
   }
   for (int64_t m = 0; m < M; ++m) {
-    const float ex = w.x[m] - p.bs_x, ey = w.y[m] - p.bs_y;
-    const float d = std::sqrt((ex * ex + ey * ey) + p.dz2);
+    const float d = io.hop2_dist[n * M + m];  // square-rooted by torch (slot())
     const float total = (ua[m * A + 2 + K] + 1.f) / 2.f * p.uav_power;
     RowSum w_sum(w.sums.data());
     float n_alloc = 0.f;
@@ -699,12 +725,21 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   io.bs_obs = out[27].data_ptr<float>(); io.state = out[28].data_ptr<float>();
   io.r_uav = out[29].data_ptr<float>(); io.r_bs = out[30].data_ptr<float>();
   io.truncated = out[31].data_ptr<bool>();
-  at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
-    Scratch w(p);
+  torch::Tensor hop2_dist = e({N, M}, f32);
+  io.hop2_dist = hop2_dist.data_ptr<float>();
+  for (const int pass : {1, 2}) {
+    at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
+      Scratch w(p);
 #if !defined(UAVMEC_STOP) || UAVMEC_STOP > 0
-    for (int64_t n = begin; n < end; ++n) one_env(p, io, n, w);
+      for (int64_t n = begin; n < end; ++n) one_env(p, io, n, w, pass);
 #endif
-  });
+    });
+    // eager's torch.sqrt of physics.uav_bs_distance, called as eager calls it: on an MKL
+    // build it runs MKL's vsSqrt, which is correctly rounded on some CPUs and not on
+    // others (≈ 15 % of float32 roots one ulp off on an AMD EPYC), so std::sqrt would
+    // round differently from eager there (docs/performance.md, "The CPU kernel")
+    if (pass == 1) at::sqrt_(hop2_dist);
+  }
   return out;
 }
 
