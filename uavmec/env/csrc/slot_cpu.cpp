@@ -191,8 +191,8 @@ struct Io {
   int64_t* hop1_uav;
   float *hop2_power, *hop2_bits, *b1, *b2, *b3, *aoi_uav, *aoi_bs, *uav_obs, *bs_obs, *state,
       *r_uav, *r_bs;
-  // the UAV–BS distances [N, M]: squared by move_env, square-rooted by torch between the
-  // two passes (eager's torch.sqrt, see slot()), read by serve_env
+  // the UAV–BS distances [N, M]: squared by move_uavs (pass 1), square-rooted by torch
+  // between the two passes (eager's torch.sqrt, see slot()), read by pass 2
   float* hop2_dist;
 };
 
