@@ -51,24 +51,16 @@ def needs_kernel(needs_compile) -> None:
     :mod:`uavmec.env.cpu_kernel`) cannot be built here: no C++ compiler or no ninja. Where
     both are there, a failing build is an error of the test, not a skip (a compile error in
     the kernel's source must not pass as "cannot build here")."""
-    if not _KERNEL_UNAVAILABLE:
-        import shutil
-        import sys
+    from uavmec.env.cpu_kernel import load_kernel, missing_toolchain
 
-        compiler = os.environ.get("CXX", "c++")
-        env_bin = os.path.dirname(sys.executable)
-        reason = None
-        if shutil.which(compiler) is None:
-            reason = f"the C++ slot cannot be built here: no C++ compiler ({compiler!r})"
-        elif shutil.which("ninja") is None and shutil.which("ninja", path=env_bin) is None:
-            reason = "the C++ slot cannot be built here: no ninja"
-        _KERNEL_UNAVAILABLE.append(reason)
+    if not _KERNEL_UNAVAILABLE:
+        missing = missing_toolchain()
+        _KERNEL_UNAVAILABLE.append(None if missing is None
+                                   else f"the C++ slot cannot be built here: {missing}")
     if _KERNEL_UNAVAILABLE[0] is not None:
         pytest.skip(_KERNEL_UNAVAILABLE[0])
     if _KERNEL_BUILD_ERROR:  # one failed build per session, not one per test
         raise RuntimeError(_KERNEL_BUILD_ERROR[0])
-    from uavmec.env.cpu_kernel import load_kernel
-
     try:
         load_kernel()  # cached: built once per machine, imported once per session
     except Exception as exc:

@@ -56,12 +56,28 @@ torch's intra-op threads (without it the pragma is ignored and the loop runs on 
 ``-DUAVMEC_STOP=i`` profiling hook of the source)."""
 
 
+def _venv_bin() -> str:
+    """The directory of this Python's scripts: where the venv's ``ninja`` (a dependency) is."""
+    return os.path.dirname(sys.executable)
+
+
+def missing_toolchain() -> str | None:
+    """Why the kernel cannot be built here (no C++ compiler, no ninja on PATH or in the
+    venv), or ``None`` when both are there."""
+    compiler = os.environ.get("CXX", "c++")  # what torch.utils.cpp_extension calls
+    if shutil.which(compiler) is None:
+        return f"no C++ compiler ({compiler!r})"
+    if shutil.which("ninja") is None and shutil.which("ninja", path=_venv_bin()) is None:
+        return "no ninja"
+    return None
+
+
 @functools.cache
 def load_kernel() -> ModuleType:
     """Build (first call in a machine's cache) and import the C++ slot."""
     from torch.utils import cpp_extension
 
-    env_bin = os.path.dirname(sys.executable)  # the venv's ninja (a dependency), if not on PATH
+    env_bin = _venv_bin()  # the venv's ninja, if none is on PATH
     if shutil.which("ninja") is None and shutil.which("ninja", path=env_bin) is not None:
         os.environ["PATH"] = env_bin + os.pathsep + os.environ.get("PATH", "")
     return cpp_extension.load(
@@ -146,4 +162,4 @@ class CpuKernelSlot:
 
 
 __all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "kernel_params",
-           "load_kernel"]
+           "load_kernel", "missing_toolchain"]

@@ -196,15 +196,17 @@ struct Io {
   float* hop2_dist;
 };
 
-// Pass 1 of one_env: step 1 (SPEC §9, physics.move_uavs) from the clamped actions in w.ua;
-// writes positions, velocities, collisions and the squared UAV–BS distances.
-void move_uavs(const Params& p, const Io& io, int64_t n, Scratch& w, const float* oxy) {
+// Pass 1 of the slot (slot() runs it for every env, then at::sqrt_ on the UAV–BS distances,
+// then one_env for every env): step 1, moving the UAVs (SPEC §9 step 1, physics.move_uavs),
+// from the clamped move entries of the actions; writes positions, velocities, collisions and
+// the squared UAV–BS distances.
+void move_uavs(const Params& p, const Io& io, int64_t n, Scratch& w) {
   const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1;
-  const float* ua = w.ua.data();
+  const float* ua = io.uav_a + n * M * A;
+  const float* oxy = io.uav_xy + n * M * 2;
   float* o_xy = io.o_uav_xy + n * M * 2;
-  // 1. move the UAVs (SPEC §9 step 1, physics.move_uavs)
   for (int64_t m = 0; m < M; ++m) {
-    const float dx = ua[m * A] * p.max_step, dy = ua[m * A + 1] * p.max_step;
+    const float dx = clamp1(ua[m * A]) * p.max_step, dy = clamp1(ua[m * A + 1]) * p.max_step;
     const float len = hnorm(dx, dy);
     const float scale = len > p.max_step ? rdiv(p.max_step, std::max(len, p.tiny_len)) : 1.f;
     w.px[m] = clampf(oxy[2 * m] + dx * scale, 0.f, p.area);
@@ -239,11 +241,9 @@ void move_uavs(const Params& p, const Io& io, int64_t n, Scratch& w, const float
   }
 }
 
-// One environment's slot in two passes (slot() runs every env's first, then at::sqrt_ on
-// the UAV–BS distances, then every env's second): pass 1 moves the UAVs, writes their
-// positions, velocities and collisions and the squared UAV–BS distances; pass 2 reads the
-// positions back and does the rest of the slot.
-void one_env(const Params& p, const Io& io, int64_t n, Scratch& w, int pass) {
+// Pass 2 of the slot, the rest of it after move_uavs: reads back the positions and collisions
+// that pass 1 wrote and the UAV–BS distances torch square-rooted.
+void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, AB = M * L + M;
   const int64_t OU = 8 * K + 2 * M + 5, OB = K + 2 * M * L + 3 * M + 1;
   const int64_t S = K * (9 + M) + 7 * M + 2 * M * L + 1;
@@ -266,10 +266,6 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w, int pass) {
   float* ua = w.ua.data();
   for (int64_t j = 0; j < M * A; ++j) ua[j] = clamp1(io.uav_a[n * M * A + j]);
 
-  if (pass == 1) {
-    move_uavs(p, io, n, w, oxy);
-    return;
-  }
   const float* o_xy = io.o_uav_xy + n * M * 2;  // what pass 1 wrote
   const float* o_vel = io.o_uav_vel + n * M * 2;
   for (int64_t m = 0; m < M; ++m) {
@@ -727,19 +723,21 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   io.truncated = out[31].data_ptr<bool>();
   torch::Tensor hop2_dist = e({N, M}, f32);
   io.hop2_dist = hop2_dist.data_ptr<float>();
-  for (const int pass : {1, 2}) {
-    at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
-      Scratch w(p);
 #if !defined(UAVMEC_STOP) || UAVMEC_STOP > 0
-      for (int64_t n = begin; n < end; ++n) one_env(p, io, n, w, pass);
+  at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
+    Scratch w(p);
+    for (int64_t n = begin; n < end; ++n) move_uavs(p, io, n, w);
+  });
+  // eager's torch.sqrt of physics.uav_bs_distance, called as eager calls it: on an MKL
+  // build it runs MKL's vsSqrt, which is correctly rounded on some CPUs and not on others
+  // (≈ 15 % of float32 roots one ulp off on an AMD EPYC), so std::sqrt would round
+  // differently from eager there (docs/performance.md, "The CPU kernel")
+  at::sqrt_(hop2_dist);
+  at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
+    Scratch w(p);
+    for (int64_t n = begin; n < end; ++n) one_env(p, io, n, w);
+  });
 #endif
-    });
-    // eager's torch.sqrt of physics.uav_bs_distance, called as eager calls it: on an MKL
-    // build it runs MKL's vsSqrt, which is correctly rounded on some CPUs and not on
-    // others (≈ 15 % of float32 roots one ulp off on an AMD EPYC), so std::sqrt would
-    // round differently from eager there (docs/performance.md, "The CPU kernel")
-    if (pass == 1) at::sqrt_(hop2_dist);
-  }
   return out;
 }
 
