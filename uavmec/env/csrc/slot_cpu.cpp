@@ -99,7 +99,9 @@ extern "C" __m256 Sleef_log1pf8_u10(__m256);
 template <typename Fn>
 inline void map8(const float* in, float* out, int64_t n, Fn fn) {
   alignas(32) float buf[8];
-  for (int64_t i = 0; i < n; i += 8) {
+  int64_t i = 0;
+  for (; i + 8 <= n; i += 8) _mm256_storeu_ps(out + i, fn(_mm256_loadu_ps(in + i)));
+  for (; i < n; i += 8) {
     const int64_t c = std::min<int64_t>(8, n - i);
     for (int64_t j = 0; j < 8; ++j) buf[j] = j < c ? in[i + j] : 1.f;
     _mm256_store_ps(buf, fn(_mm256_load_ps(buf)));
@@ -121,57 +123,195 @@ inline void log1p_n(const float* in, float* out, int64_t n) {
 // (ATen SumKernel.cpp in this build: under 8 terms four interleaved partial sums, the
 // remainder into the first; from 8 terms 8-lane vectors, their lanes added last), so
 // that sums round as the eager env's do. Checked against torch.sum for n = 1..69.
-inline float eager_sum(const float* x, int64_t n) {
+template <typename T>  // float, or the lane vector V below (each lane summed in this order)
+inline T eager_sum(const T* x, int64_t n) {
   if (n < 8) {
-    float acc[4] = {0.f, 0.f, 0.f, 0.f};
+    T acc[4] = {T{}, T{}, T{}, T{}};
     const int64_t n4 = n / 4 * 4;
     for (int64_t i = 0; i < n; ++i) acc[i < n4 ? i % 4 : 0] += x[i];
     return ((acc[0] + acc[1]) + acc[2]) + acc[3];
   }
   const int64_t vs = n / 8, vs4 = vs / 4;
-  float part[4][8] = {};
+  T part[4][8] = {};
   for (int64_t i = 0; i < vs4 * 4; ++i)
     for (int64_t k = 0; k < 8; ++k) part[i % 4][k] += x[8 * i + k];
   for (int64_t i = vs4 * 4; i < vs; ++i)
     for (int64_t k = 0; k < 8; ++k) part[0][k] += x[8 * i + k];
-  float acc = 0.f;
+  T acc{};
   for (int64_t i = 8 * vs; i < n; ++i) acc += x[i];
   for (int64_t k = 0; k < 8; ++k) acc += ((part[0][k] + part[1][k]) + part[2][k]) + part[3][k];
   return acc;
 }
 
 // Terms collected in index order, summed by eager_sum.
+template <typename T>
 struct RowSum {
-  float* buf;
+  T* buf;
   int64_t n = 0;
-  explicit RowSum(float* b) : buf(b) {}
-  void add(float x) { buf[n++] = x; }
-  float sum() const { return eager_sum(buf, n); }
+  explicit RowSum(T* b) : buf(b) {}
+  void add(T x) { buf[n++] = x; }
+  T sum() const { return eager_sum(buf, n); }
 };
 
-// Per-thread scratch, sized once per chunk of environments.
+// ---- lanes: W environments side by side, one per lane of a vector register ----------------
+//
+// Pass 2 of the slot runs W environments at once: every per-env scalar of the slot becomes a
+// vector V (float) or I (int32) whose lane l belongs to environment n0 + l, so one vector op
+// does the op for W environments, in the same order and rounding as the scalar code (lanes
+// are independent; a branch on data becomes a select, a data-dependent index a compare-select
+// loop over the few candidates). The inputs are transposed into tiles [feature][lane] and the
+// outputs back, 8 × 8 at a time.
+constexpr int64_t W = 8;
+typedef float V __attribute__((vector_size(4 * W)));
+typedef int32_t I __attribute__((vector_size(4 * W)));  // lane masks are −1 / 0
+
+inline V vs(float x) { return V{} + x; }
+inline I is(int32_t x) { return I{} + x; }
+inline V f01(I m) { return m ? vs(1.f) : vs(0.f); }
+inline V vclamp1(V x) { return x < vs(-1.f) ? vs(-1.f) : (x > vs(1.f) ? vs(1.f) : x); }
+inline V vmax(V a, V b) { return a < b ? b : a; }  // std::max
+inline V vmin(V a, V b) { return b < a ? b : a; }  // std::min
+inline V vrdiv(float c, V x) { return (vs(1.f) / x) * c; }
+inline V tof(I x) { return __builtin_convertvector(x, V); }
+inline bool any(I m) {
+  bool r = false;
+  for (int64_t l = 0; l < W; ++l) r |= m[l] != 0;
+  return r;
+}
+inline V vsqrt(V x) {
+#if defined(__AVX__)
+  return (V)_mm256_sqrt_ps((__m256)x);
+#else
+  V r;
+  for (int64_t l = 0; l < W; ++l) r[l] = std::sqrt(x[l]);
+  return r;
+#endif
+}
+inline V vfma(V a, V b, V c) {
+#if defined(__FMA__)
+  return (V)_mm256_fmadd_ps((__m256)a, (__m256)b, (__m256)c);
+#else
+  V r;
+  for (int64_t l = 0; l < W; ++l) r[l] = std::fma(a[l], b[l], c[l]);
+  return r;
+#endif
+}
+inline V vhnorm(V dx, V dy) { return vsqrt(vfma(dy, dy, dx * dx)); }  // hnorm, per lane
+
+#if defined(__AVX__)
+// r[i] = row i of an 8 × 8 block of floats → r[j] = its column j
+inline void transpose8(__m256* r) {
+  __m256 t[8], u[8];
+  for (int i = 0; i < 8; i += 2) {
+    t[i] = _mm256_unpacklo_ps(r[i], r[i + 1]);
+    t[i + 1] = _mm256_unpackhi_ps(r[i], r[i + 1]);
+  }
+  for (int i = 0; i < 8; i += 4) {
+    u[i] = _mm256_shuffle_ps(t[i], t[i + 2], _MM_SHUFFLE(1, 0, 1, 0));
+    u[i + 1] = _mm256_shuffle_ps(t[i], t[i + 2], _MM_SHUFFLE(3, 2, 3, 2));
+    u[i + 2] = _mm256_shuffle_ps(t[i + 1], t[i + 3], _MM_SHUFFLE(1, 0, 1, 0));
+    u[i + 3] = _mm256_shuffle_ps(t[i + 1], t[i + 3], _MM_SHUFFLE(3, 2, 3, 2));
+  }
+  for (int i = 0; i < 4; ++i) {
+    r[i] = _mm256_permute2f128_ps(u[i], u[i + 4], 0x20);
+    r[i + 4] = _mm256_permute2f128_ps(u[i], u[i + 4], 0x31);
+  }
+}
+#endif
+
+// tile[d][l] = src[l · D + d]: D floats of each of nv ≤ W environments (rows of src); lanes
+// past nv repeat the last environment, so that they compute on valid numbers
+inline void load_tile(const float* src, int64_t D, int64_t nv, V* tile) {
+  int64_t d = 0;
+#if defined(__AVX__)
+  if (nv == W) {
+    for (; d + 8 <= D; d += 8) {
+      __m256 r[8];
+      for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_loadu_ps(src + l * D + d);
+      transpose8(r);
+      for (int64_t i = 0; i < 8; ++i) tile[d + i] = (V)r[i];
+    }
+  }
+#endif
+  for (; d < D; ++d)
+    for (int64_t l = 0; l < W; ++l) tile[d][l] = src[std::min(l, nv - 1) * D + d];
+}
+
+// dst[l · D + d] = tile[d][l] for the nv valid lanes
+inline void store_tile(const V* tile, int64_t D, int64_t nv, float* dst) {
+  int64_t d = 0;
+#if defined(__AVX__)
+  if (nv == W) {
+    for (; d + 8 <= D; d += 8) {
+      __m256 r[8];
+      for (int64_t i = 0; i < 8; ++i) r[i] = (__m256)tile[d + i];
+      transpose8(r);
+      for (int64_t l = 0; l < 8; ++l) _mm256_storeu_ps(dst + l * D + d, r[l]);
+    }
+  }
+#endif
+  for (int64_t l = 0; l < nv; ++l)
+    for (int64_t e = d; e < D; ++e) dst[l * D + e] = tile[e][l];
+}
+
+template <typename T>  // int64_t or bool
+inline void load_ints(const T* src, int64_t D, int64_t nv, I* tile) {
+  for (int64_t d = 0; d < D; ++d)
+    for (int64_t l = 0; l < W; ++l)
+      tile[d][l] = static_cast<int32_t>(src[std::min(l, nv - 1) * D + d]);
+}
+inline void store_i64(const I* tile, int64_t D, int64_t nv, int64_t* dst) {
+  for (int64_t l = 0; l < nv; ++l)
+    for (int64_t d = 0; d < D; ++d) dst[l * D + d] = tile[d][l];
+}
+inline void store_mask(const I* tile, int64_t D, int64_t nv, bool* dst) {
+  for (int64_t l = 0; l < nv; ++l)
+    for (int64_t d = 0; d < D; ++d) dst[l * D + d] = tile[d][l] != 0;
+}
+
+// Per-thread scratch of move_uavs (one environment at a time).
 struct Scratch {
-  std::vector<float> ua, px, py, x, y, pos, rate1, dist1, masked, best, cap, arg, lg, sums;
+  std::vector<float> px, py, x, y;
+  std::vector<int32_t> blocked;
+  explicit Scratch(const Params& p) : px(p.M), py(p.M), x(p.M), y(p.M), blocked(p.M) {}
+};
+
+// Per-thread tiles of one block of W environments, [feature][lane].
+struct Lanes {
+  // inputs (as in the state, actions and randomness; the new positions from pass 1)
+  std::vector<V> oxy, nxy, vel, dist2, dxy, rem_in, ew_in, data, cyc, ua, bsa, fade_u, task_u;
+  std::vector<I> t, stage, entry_slot, owner, gen, upg, delg, blocked;
+  // intermediates and outputs
+  std::vector<V> arg, lg, fade, dist1, rate1, best, masked, gain2, interf, power2, bits2, cap,
+      sums, rem, ew, odata, ocyc, au, ab, b1, b2, b3, aoi_o, stage0, upload, pos_o, uobs, bobs,
+      st, ru, rb, own_sum, count;
+  std::vector<I> eligible, bu, has, hop1, served1, holders, busy3, alloc, server, key,
+      key_order, ostage, oowner, oentry, ogen, oup, odel, dlv, next_slot, truncated;
   int64_t sum_len;
-  // int32 masks: a store through uint8_t (a char type) may alias anything, which makes
-  // the compiler reload every pointer after it and stops vectorisation
-  std::vector<int32_t> blocked, eligible, holders, busy3, alloc, served1, best_uav, server,
-      key_order;
-  std::vector<int64_t> key;
-  std::vector<float> dev_x, dev_y;
-  Scratch(const Params& p) {
-    const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1;
-    ua.resize(M * A); px.resize(M); pos.resize(2 * M); py.resize(M); x.resize(M); y.resize(M);
-    rate1.resize(M * K); dist1.resize(M * K); masked.resize(M * L); best.resize(K);
-    cap.resize(M * 4);
-    const int64_t n_arg = std::max(M * K, 2 * M * L);
-    arg.resize(n_arg); lg.resize(n_arg);
+  explicit Lanes(const Params& p) {
+    const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, ML = M * L;
+    const int64_t OU = 8 * K + 2 * M + 5, OB = K + 2 * M * L + 3 * M + 1;
+    const int64_t S = K * (9 + M) + 7 * M + 2 * M * L + 1;
+    for (auto* v : {&oxy, &nxy, &vel, &pos_o}) v->resize(2 * M);
+    for (auto* v : {&dist2, &bits2, &b1, &b2, &b3, &ru, &own_sum, &count}) v->resize(M);
+    for (auto* v : {&rem_in, &ew_in, &data, &cyc, &best, &rem, &ew, &odata, &ocyc, &au, &ab,
+                    &aoi_o, &stage0, &upload})
+      v->resize(K);
+    for (auto* v : {&dxy, &task_u}) v->resize(2 * K);
+    for (auto* v : {&fade_u, &fade, &masked, &gain2, &interf, &power2}) v->resize(ML);
+    for (auto* v : {&dist1, &rate1}) v->resize(M * K);
+    ua.resize(M * A); bsa.resize(ML + M); cap.resize(4 * M); rb.resize(1);
+    arg.resize(std::max(M * K, 2 * ML)); lg.resize(arg.size());
     sum_len = std::max({K, M, L});
-    sums.resize(4 * sum_len);
-    blocked.resize(M); eligible.resize(M * K); holders.resize(M); busy3.resize(M);
-    alloc.resize(M * L); served1.resize(K);
-    best_uav.resize(K); server.resize(K); key.resize(K); key_order.resize(K);
-    dev_x.resize(K); dev_y.resize(K);
+    sums.resize(3 * sum_len);
+    uobs.resize(M * OU); bobs.resize(OB); st.resize(S);
+    for (auto* v : {&t, &next_slot, &truncated}) v->resize(1);
+    for (auto* v : {&stage, &entry_slot, &owner, &gen, &upg, &delg, &bu, &has, &hop1, &served1,
+                    &server, &key, &key_order, &ostage, &oowner, &oentry, &ogen, &oup, &odel,
+                    &dlv})
+      v->resize(K);
+    for (auto* v : {&blocked, &holders, &busy3}) v->resize(M);
+    eligible.resize(M * K); alloc.resize(ML);
   }
 };
 
@@ -241,179 +381,183 @@ void move_uavs(const Params& p, const Io& io, int64_t n, Scratch& w) {
   }
 }
 
-// Pass 2 of the slot, the rest of it after move_uavs: reads back the positions and collisions
-// that pass 1 wrote and the UAV–BS distances torch square-rooted.
-void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
-  const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, AB = M * L + M;
+
+// Pass 2 of the slot, the rest of it after move_uavs, for the nv ≤ W environments n0 … n0 + nv − 1
+// at once (one per lane): reads back the positions, velocities and collisions that pass 1
+// wrote and the UAV–BS distances torch square-rooted.
+void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w) {
+  const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, AB = M * L + M, ML = M * L;
   const int64_t OU = 8 * K + 2 * M + 5, OB = K + 2 * M * L + 3 * M + 1;
   const int64_t S = K * (9 + M) + 7 * M + 2 * M * L + 1;
-  const float lowest = std::numeric_limits<float>::lowest();  // torch.finfo(float32).min
+  const V low = vs(std::numeric_limits<float>::lowest());  // torch.finfo(float32).min
+  const V v0 = vs(0.f), v1 = vs(1.f);
+  const I i0 = is(0), im1 = is(-1);
 
-  const int64_t t = io.t[n];
-  const float* oxy = io.uav_xy + n * M * 2;
-  const float* dxy = io.dev_xy + n * K * 2;
-  const int64_t* stage = io.stage + n * K;
-  const int64_t* owner = io.owner + n * K;
-  const int64_t* entry_slot = io.entry_slot + n * K;
-  const int64_t* gen_slot = io.gen_slot + n * K;
-  const float* rem_in = io.remaining + n * K;
-  const float* entry_work = io.entry_work + n * K;
-  const float* data_bits = io.data_bits + n * K;
-  const float* cycles = io.cycles + n * K;
-  const float* bsa = io.bs_a + n * AB;
-  const float* fade_u = io.fade_u + n * M * L;
-  const float* task_u = io.task_u + n * K * 2;
-  float* ua = w.ua.data();
-  for (int64_t j = 0; j < M * A; ++j) ua[j] = clamp1(io.uav_a[n * M * A + j]);
-
-  const float* o_xy = io.o_uav_xy + n * M * 2;  // what pass 1 wrote
-  const float* o_vel = io.o_uav_vel + n * M * 2;
-  for (int64_t m = 0; m < M; ++m) {
-    w.x[m] = o_xy[2 * m]; w.y[m] = o_xy[2 * m + 1];
-    w.blocked[m] = io.collisions[n * M + m] ? 1 : 0;
-  }
+  load_ints(io.t + n0, 1, nv, w.t.data());
+  load_tile(io.uav_xy + n0 * 2 * M, 2 * M, nv, w.oxy.data());
+  load_tile(io.o_uav_xy + n0 * 2 * M, 2 * M, nv, w.nxy.data());  // what pass 1 wrote
+  load_tile(io.o_uav_vel + n0 * 2 * M, 2 * M, nv, w.vel.data());
+  load_ints(io.collisions + n0 * M, M, nv, w.blocked.data());
+  load_tile(io.hop2_dist + n0 * M, M, nv, w.dist2.data());
+  load_tile(io.dev_xy + n0 * 2 * K, 2 * K, nv, w.dxy.data());
+  load_tile(io.remaining + n0 * K, K, nv, w.rem_in.data());
+  load_tile(io.entry_work + n0 * K, K, nv, w.ew_in.data());
+  load_tile(io.data_bits + n0 * K, K, nv, w.data.data());
+  load_tile(io.cycles + n0 * K, K, nv, w.cyc.data());
+  load_tile(io.uav_a + n0 * M * A, M * A, nv, w.ua.data());
+  load_tile(io.bs_a + n0 * AB, AB, nv, w.bsa.data());
+  load_tile(io.fade_u + n0 * ML, ML, nv, w.fade_u.data());
+  load_tile(io.task_u + n0 * 2 * K, 2 * K, nv, w.task_u.data());
+  load_ints(io.stage + n0 * K, K, nv, w.stage.data());
+  load_ints(io.entry_slot + n0 * K, K, nv, w.entry_slot.data());
+  load_ints(io.owner + n0 * K, K, nv, w.owner.data());
+  load_ints(io.gen_slot + n0 * K, K, nv, w.gen.data());
+  load_ints(io.upload_gen + n0 * K, K, nv, w.upg.data());
+  load_ints(io.deliver_gen + n0 * K, K, nv, w.delg.data());
+  V* ua = w.ua.data();
+  for (int64_t j = 0; j < M * A; ++j) ua[j] = vclamp1(ua[j]);
+  const V *nxy = w.nxy.data(), *dxy = w.dxy.data(), *rem_in = w.rem_in.data();
+  const I *stage = w.stage.data(), *owner = w.owner.data();
 
 #if defined(UAVMEC_STOP) && UAVMEC_STOP == 1
   return;
 #endif
-  // 2. hop-1 rates, coverage, eligibility and the greedy matching (SPEC §4); loops over
-  // contiguous per-device arrays, which the compiler vectorises
-  float* dev_x = w.dev_x.data();
-  float* dev_y = w.dev_y.data();
-  for (int64_t k = 0; k < K; ++k) { dev_x[k] = dxy[2 * k]; dev_y[k] = dxy[2 * k + 1]; }
+  // 2. hop-1 rates, coverage, eligibility and the greedy matching (SPEC §4)
+  V* dist1 = w.dist1.data();
+  I* eligible = w.eligible.data();
   for (int64_t m = 0; m < M; ++m) {
-    const float um_x = w.x[m], um_y = w.y[m];
-    float* arg = w.arg.data() + m * K;
-    float* dist = w.dist1.data() + m * K;
     for (int64_t k = 0; k < K; ++k) {
-      const float ex = um_x - dev_x[k], ey = um_y - dev_y[k];
-      const float g = rdiv(p.beta0, p.alt2 + (ex * ex + ey * ey));
-      arg[k] = 1.f + p.dev_power * g / p.noise;
-      dist[k] = hnorm(ex, ey);
-    }
-    for (int64_t k = 0; k < K; ++k) {
-      const bool lock_ok = owner[k] < 0 || owner[k] == m;
-      w.eligible[m * K + k] = stage[k] == STAGE_UPLOAD && dist[k] <= p.coverage && lock_ok;
+      const V ex = nxy[2 * m] - dxy[2 * k], ey = nxy[2 * m + 1] - dxy[2 * k + 1];
+      const V g = vrdiv(p.beta0, vs(p.alt2) + (ex * ex + ey * ey));
+      w.arg[m * K + k] = v1 + vs(p.dev_power) * g / p.noise;
+      dist1[m * K + k] = vhnorm(ex, ey);
+      const I lock_ok = (owner[k] < i0) | (owner[k] == is(static_cast<int32_t>(m)));
+      eligible[m * K + k] = (stage[k] == is(STAGE_UPLOAD)) & (dist1[m * K + k] <= vs(p.coverage)) &
+                            lock_ok;
     }
   }
-  log2_n(w.arg.data(), w.lg.data(), M * K);
-  for (int64_t j = 0; j < M * K; ++j) w.rate1[j] = p.hop1_bw * w.lg[j] * p.slot;
+  log2_n(reinterpret_cast<float*>(w.arg.data()), reinterpret_cast<float*>(w.lg.data()),
+         M * K * W);
+  V* rate1 = w.rate1.data();
+  for (int64_t j = 0; j < M * K; ++j) rate1[j] = vs(p.hop1_bw) * w.lg[j] * p.slot;
+  I *has = w.has.data(), *bu = w.bu.data(), *hop1 = w.hop1.data(), *served1 = w.served1.data();
+  V* best = w.best.data();
   for (int64_t k = 0; k < K; ++k) {  // each device's best eligible UAV (first maximum)
-    float best = w.eligible[k] ? ua[2 + k] : lowest;
-    int32_t bu = 0;
-    bool has = w.eligible[k];
-    for (int32_t m = 1; m < static_cast<int32_t>(M); ++m) {
-      const bool e = w.eligible[m * K + k];
-      const float v = e ? ua[m * A + 2 + k] : lowest;
-      has = has || e;
-      if (v > best) { best = v; bu = m; }
+    V b = eligible[k] ? ua[2 + k] : low;
+    I u = i0, h = eligible[k];
+    for (int64_t m = 1; m < M; ++m) {
+      const I e = eligible[m * K + k];
+      const V v = e ? ua[m * A + 2 + k] : low;
+      h |= e;
+      const I gt = v > b;
+      b = gt ? v : b;
+      u = gt ? is(static_cast<int32_t>(m)) : u;
     }
-    w.best[k] = best; w.best_uav[k] = bu; w.served1[k] = has;  // served1: has a pair
+    best[k] = b; bu[k] = u; has[k] = h;
   }
-  // Rank in the order (−score, m, k). Only devices with an eligible pair can be chosen,
-  // and only they can come before one (the others carry the lowest float, below every
-  // clamped score), so the rank is counted among them, and skipped when at most F have one.
-  int64_t* hop1 = io.hop1_uav + n * K;
-  int64_t n_pairs = 0;
-  for (int64_t k = 0; k < K; ++k) n_pairs += w.served1[k];
-  const int32_t* has = w.served1.data();  // has a pair, until overwritten below
-  const int32_t* bu32 = w.best_uav.data();
-  const float* best = w.best.data();
+  // rank in the order (−score, m, k) among the devices with an eligible pair; needed only
+  // where more than F devices have one
+  I n_pairs = i0;
+  for (int64_t k = 0; k < K; ++k) n_pairs -= has[k];
+  const I need = n_pairs > is(static_cast<int32_t>(p.F));
+  const bool any_need = any(need);
   for (int64_t k = 0; k < K; ++k) {
-    int32_t rank = 0;
-    if (has[k] && n_pairs > p.F) {
-      const float sk = best[k];
-      const int32_t mk = bu32[k], kk = static_cast<int32_t>(k);
-      for (int32_t j = 0; j < static_cast<int32_t>(K); ++j) {
-        const float sj = best[j];
-        const int32_t mj = bu32[j];
-        rank += has[j] & ((sj > sk) | ((sj == sk) & ((mj < mk) | ((mj == mk) & (j < kk)))));
+    I rank = i0;
+    if (any_need) {
+      const V sk = best[k];
+      const I mk = bu[k];
+      for (int64_t j = 0; j < K; ++j) {
+        const V sj = best[j];
+        const I mj = bu[j];
+        const I tie_k = j < k ? im1 : i0;
+        rank -= has[j] & ((sj > sk) | ((sj == sk) & ((mj < mk) | ((mj == mk) & tie_k))));
       }
+      rank &= need;
     }
-    hop1[k] = (has[k] && rank < p.F) ? w.best_uav[k] : -1;
+    hop1[k] = (has[k] & (rank < is(static_cast<int32_t>(p.F)))) ? bu[k] : im1;
+    served1[k] = hop1[k] >= i0;
   }
-  for (int64_t k = 0; k < K; ++k) w.served1[k] = hop1[k] >= 0;
 
 #if defined(UAVMEC_STOP) && UAVMEC_STOP == 2
   return;
 #endif
   // 3. hop-2 allocation, fading, power split, SIC interference and rates (SPEC §6)
-  for (int64_t m = 0; m < M; ++m) { w.holders[m] = 0; w.busy3[m] = 0; }
+  I *holders = w.holders.data(), *busy3 = w.busy3.data(), *alloc = w.alloc.data();
+  for (int64_t m = 0; m < M; ++m) { holders[m] = i0; busy3[m] = i0; }
   for (int64_t k = 0; k < K; ++k) {
-    if (owner[k] >= 0 && owner[k] < M) {
-      if (stage[k] == STAGE_FORWARD) w.holders[owner[k]] = 1;
-      if (stage[k] == STAGE_BS_COMPUTE) w.busy3[owner[k]] = 1;
+    const I fwd = stage[k] == is(STAGE_FORWARD), bsc = stage[k] == is(STAGE_BS_COMPUTE);
+    for (int64_t m = 0; m < M; ++m) {
+      const I mine = owner[k] == is(static_cast<int32_t>(m));
+      holders[m] |= mine & fwd;
+      busy3[m] |= mine & bsc;
     }
   }
+  V* masked = w.masked.data();
   for (int64_t m = 0; m < M; ++m)
     for (int64_t l = 0; l < L; ++l)
-      w.masked[m * L + l] = w.holders[m] ? clamp1(bsa[m * L + l]) : lowest;
+      masked[m * L + l] = holders[m] ? vclamp1(w.bsa[m * L + l]) : low;
   for (int64_t m = 0; m < M; ++m) {
     for (int64_t l = 0; l < L; ++l) {
-      const float sm = w.masked[m * L + l];
-      int64_t rank = 0;
+      const V sm = masked[m * L + l];
+      I rank = i0;
       for (int64_t j = 0; j < M; ++j) {
-        const float sj = w.masked[j * L + l];
-        rank += (sj > sm) || (sj == sm && j < m);
+        const V sj = masked[j * L + l];
+        rank -= (sj > sm) | ((sj == sm) & (j < m ? im1 : i0));
       }
-      w.alloc[m * L + l] = w.holders[m] && rank < p.noma_users;
+      alloc[m * L + l] = holders[m] & (rank < is(static_cast<int32_t>(p.noma_users)));
     }
   }
-  float* gain2 = io.o_gain2 + n * M * L;
-  float* interf = io.o_interf + n * M * L;
-  float* power2 = io.hop2_power + n * M * L;
-  float* fade = w.lg.data();  // X = −log1p(−U) ~ Exp(1), or 1 without fading
+  V *gain2 = w.gain2.data(), *interf = w.interf.data(), *power2 = w.power2.data();
+  V* fade = w.fade.data();  // X = −log1p(−U) ~ Exp(1), or 1 without fading
   if (p.fading) {
-    for (int64_t j = 0; j < M * L; ++j) w.arg[j] = -fade_u[j];
-    log1p_n(w.arg.data(), fade, M * L);
-    for (int64_t j = 0; j < M * L; ++j) fade[j] = -fade[j];
+    for (int64_t j = 0; j < ML; ++j) w.arg[j] = -w.fade_u[j];
+    log1p_n(reinterpret_cast<float*>(w.arg.data()), reinterpret_cast<float*>(fade), ML * W);
+    for (int64_t j = 0; j < ML; ++j) fade[j] = -fade[j];
   } else {
-    for (int64_t j = 0; j < M * L; ++j) fade[j] = 1.f;
+    for (int64_t j = 0; j < ML; ++j) fade[j] = v1;
   }
   for (int64_t m = 0; m < M; ++m) {
-    const float d = io.hop2_dist[n * M + m];  // square-rooted by torch (slot())
-    const float total = (ua[m * A + 2 + K] + 1.f) / 2.f * p.uav_power;
-    RowSum w_sum(w.sums.data());
-    float n_alloc = 0.f;
+    const V d = w.dist2[m];  // square-rooted by torch (slot())
+    const V total = (ua[m * A + 2 + K] + 1.f) / 2.f * p.uav_power;
+    RowSum<V> w_sum(w.sums.data());
+    V n_alloc = v0;
     for (int64_t l = 0; l < L; ++l) {
-      gain2[m * L + l] = rdiv(p.beta0, d * d) * fade[m * L + l];
-      const bool a = w.alloc[m * L + l];
-      w_sum.add(a ? (ua[m * A + 3 + K + l] + 1.f) / 2.f : 0.f);
-      n_alloc += a ? 1.f : 0.f;
+      gain2[m * L + l] = vrdiv(p.beta0, d * d) * fade[m * L + l];
+      const I a = alloc[m * L + l];
+      w_sum.add(a ? (ua[m * A + 3 + K + l] + 1.f) / 2.f : v0);
+      n_alloc += f01(a);
     }
-    const float ws = w_sum.sum();
+    const V ws = w_sum.sum();
     for (int64_t l = 0; l < L; ++l) {
-      const bool a = w.alloc[m * L + l];
-      const float wt = a ? (ua[m * A + 3 + K + l] + 1.f) / 2.f : 0.f;
-      const float equal = (a ? 1.f : 0.f) / std::max(n_alloc, 1.f);
-      const float share = ws > 0.f ? wt / std::max(ws, p.tiny_sum) : equal;
+      const I a = alloc[m * L + l];
+      const V wt = a ? (ua[m * A + 3 + K + l] + 1.f) / 2.f : v0;
+      const V equal = f01(a) / vmax(n_alloc, v1);
+      const V share = ws > v0 ? wt / vmax(ws, vs(p.tiny_sum)) : equal;
       power2[m * L + l] = total * share;
-      io.hop2_alloc[n * M * L + m * L + l] = a;
     }
   }
-  float* bits2 = io.hop2_bits + n * M;
-  for (int64_t m = 0; m < M; ++m) bits2[m] = 0.f;
   for (int64_t l = 0; l < L; ++l) {
     for (int64_t m = 0; m < M; ++m) {
-      const float gm = gain2[m * L + l];
-      float acc = 0.f;
+      const V gm = gain2[m * L + l];
+      V acc = v0;
       for (int64_t j = 0; j < M; ++j) {
-        const float gj = gain2[j * L + l];
-        const bool weaker = gj < gm || (gj == gm && j > m);
-        const float received = w.alloc[j * L + l] ? gj * power2[j * L + l] : 0.f;
-        acc += weaker ? received : 0.f;
+        const V gj = gain2[j * L + l];
+        const I weaker = j > m ? (gj < gm) | (gj == gm) : gj < gm;
+        const V received = alloc[j * L + l] ? gj * power2[j * L + l] : v0;
+        acc += weaker ? received : v0;
       }
       interf[m * L + l] = acc;
     }
   }
-  for (int64_t j = 0; j < M * L; ++j) {
-    const float signal = w.alloc[j] ? gain2[j] * power2[j] : 0.f;
-    w.arg[j] = 1.f + signal / (interf[j] + p.noise);
+  for (int64_t j = 0; j < ML; ++j) {
+    const V signal = alloc[j] ? gain2[j] * power2[j] : v0;
+    w.arg[j] = v1 + signal / (interf[j] + p.noise);
   }
-  log2_n(w.arg.data(), w.lg.data(), M * L);
+  log2_n(reinterpret_cast<float*>(w.arg.data()), reinterpret_cast<float*>(w.lg.data()), ML * W);
+  V* bits2 = w.bits2.data();
   for (int64_t m = 0; m < M; ++m) {
-    RowSum acc(w.sums.data());
-    for (int64_t l = 0; l < L; ++l) acc.add(p.hop2_bw * w.lg[m * L + l] * p.slot);
+    RowSum<V> acc(w.sums.data());
+    for (int64_t l = 0; l < L; ++l) acc.add(vs(p.hop2_bw) * w.lg[m * L + l] * p.slot);
     bits2[m] = acc.sum();
   }
 
@@ -421,53 +565,55 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   return;
 #endif
   // 4. every stage serves its queue as it stood at the start of the slot (SPEC §3, §5, §7)
+  V* cap = w.cap.data();  // [m · 4 + stage]
   {
-    RowSum total_sum(w.sums.data());
-    float n_busy = 0.f;
+    RowSum<V> total_sum(w.sums.data());
+    V n_busy = v0;
     for (int64_t m = 0; m < M; ++m) {
-      const float bw = (clamp1(bsa[M * L + m]) + 1.f) / 2.f;
-      total_sum.add(w.busy3[m] ? bw : 0.f);
-      n_busy += w.busy3[m] ? 1.f : 0.f;
+      const V bw = (vclamp1(w.bsa[ML + m]) + 1.f) / 2.f;
+      total_sum.add(busy3[m] ? bw : v0);
+      n_busy += f01(busy3[m]);
     }
-    const float total = total_sum.sum();
+    const V total = total_sum.sum();
     for (int64_t m = 0; m < M; ++m) {
-      const float bw = w.busy3[m] ? (clamp1(bsa[M * L + m]) + 1.f) / 2.f : 0.f;
-      const float equal = (w.busy3[m] ? 1.f : 0.f) / std::max(n_busy, 1.f);
-      const float share = total > 0.f ? bw / std::max(total, p.tiny_sum) : equal;
-      const float cpu_frac = (ua[m * A + 3 + K + L] + 1.f) / 2.f;
-      w.cap[m * 4 + 0] = 0.f;
-      w.cap[m * 4 + 1] = p.uav_compute ? cpu_frac * p.uav_cpu * p.slot : 0.f;
-      w.cap[m * 4 + 2] = bits2[m];
-      w.cap[m * 4 + 3] = share * p.bs_cpu * p.slot;
+      const V bw = busy3[m] ? (vclamp1(w.bsa[ML + m]) + 1.f) / 2.f : v0;
+      const V equal = f01(busy3[m]) / vmax(n_busy, v1);
+      const V share = total > v0 ? bw / vmax(total, vs(p.tiny_sum)) : equal;
+      const V cpu_frac = (ua[m * A + 3 + K + L] + 1.f) / 2.f;
+      cap[m * 4 + 0] = v0;
+      cap[m * 4 + 1] = p.uav_compute ? cpu_frac * p.uav_cpu * p.slot : v0;
+      cap[m * 4 + 2] = bits2[m];
+      cap[m * 4 + 3] = share * p.bs_cpu * p.slot;
     }
   }
+  I *server = w.server.data(), *key = w.key.data(), *key_order = w.key_order.data();
   for (int64_t k = 0; k < K; ++k) {
-    const bool queued = stage[k] != STAGE_UPLOAD && owner[k] >= 0;
-    w.server[k] = queued ? static_cast<int32_t>(owner[k] * 4 + stage[k]) : -1;
-    w.key[k] = entry_slot[k] * K + k;
+    const I queued = (stage[k] != is(STAGE_UPLOAD)) & (owner[k] >= i0);
+    server[k] = queued ? owner[k] * 4 + stage[k] : im1;
+    key[k] = w.entry_slot[k] * static_cast<int32_t>(K) + static_cast<int32_t>(k);
   }
   // FIFO order within a server: entry slot, ties by device index (the key above), as the
-  // rank of each task's key among all keys (int32, so the loop below vectorises)
+  // rank of each task's key among all keys
   for (int64_t k = 0; k < K; ++k) {
-    int32_t r = 0;
-    for (int64_t j = 0; j < K; ++j) r += w.key[j] < w.key[k];
-    w.key_order[k] = r;
+    I r = i0;
+    for (int64_t j = 0; j < K; ++j) r -= key[j] < key[k];
+    key_order[k] = r;
   }
-  float* rem = io.o_remaining + n * K;
+  V* rem = w.rem.data();
   for (int64_t k = 0; k < K; ++k) {
-    float served = 0.f;
-    if (w.served1[k]) {
-      served = std::min(w.rate1[hop1[k] * K + k], rem_in[k]);
-    } else if (w.server[k] >= 0) {  // queued
-      float ahead = 0.f;
-      const int32_t sk = w.server[k], ok = w.key_order[k];
-      for (int64_t j = 0; j < K; ++j) {
-        const int32_t before = (w.server[j] == sk) & (w.key_order[j] < ok);  // sk ≥ 0: queued
-        ahead += before ? rem_in[j] : 0.f;
-      }
-      const float cap = w.cap[w.server[k]];
-      served = std::min(std::max(cap - ahead, 0.f), rem_in[k]);
+    V r1 = v0;  // hop 1: the rate to the matched UAV, at most what is left
+    for (int64_t m = 0; m < M; ++m) r1 = hop1[k] == is(static_cast<int32_t>(m)) ? rate1[m * K + k] : r1;
+    const V up = vmin(r1, rem_in[k]);
+    const I sk = server[k], ok = key_order[k];  // queued: the server's capacity left
+    V ahead = v0;
+    for (int64_t j = 0; j < K; ++j) {
+      const I before = (server[j] == sk) & (key_order[j] < ok);
+      ahead += before ? rem_in[j] : v0;
     }
+    V c = v0;
+    for (int64_t s = 0; s < 4 * M; ++s) c = sk == is(static_cast<int32_t>(s)) ? cap[s] : c;
+    const V queue = vmin(vmax(c - ahead, v0), rem_in[k]);
+    const V served = served1[k] ? up : (sk >= i0 ? queue : v0);
     rem[k] = rem_in[k] - served;
   }
 
@@ -475,189 +621,212 @@ void one_env(const Params& p, const Io& io, int64_t n, Scratch& w) {
   return;
 #endif
   // 5. transitions at the slot boundary (SPEC §3, §9)
-  const int64_t next_slot = t + 1;
-  io.o_t[n] = next_slot;
-  int64_t* o_stage = io.o_stage + n * K;
-  int64_t* o_owner = io.o_owner + n * K;
-  int64_t* o_entry_slot = io.o_entry_slot + n * K;
-  int64_t* o_gen = io.o_gen_slot + n * K;
-  int64_t* o_up = io.o_upload_gen + n * K;
-  int64_t* o_del = io.o_deliver_gen + n * K;
-  float* o_ew = io.o_entry_work + n * K;
-  float* o_data = io.o_data_bits + n * K;
-  float* o_cyc = io.o_cycles + n * K;
-  bool* delivered = io.delivered + n * K;
-  const int64_t after_upload = p.uav_compute ? STAGE_UAV_COMPUTE : STAGE_FORWARD;
+  const I next_slot = w.t[0] + 1;
+  w.next_slot[0] = next_slot;
+  const I after_upload = is(p.uav_compute ? STAGE_UAV_COMPUTE : STAGE_FORWARD);
+  I *ostage = w.ostage.data(), *oowner = w.oowner.data(), *dlv = w.dlv.data();
+  V *ew = w.ew.data(), *odata = w.odata.data();
   for (int64_t k = 0; k < K; ++k) {
-    const bool fin = rem[k] <= p.finish_tol * entry_work[k];
-    const bool uploaded = fin && stage[k] == STAGE_UPLOAD;
-    const bool dlv = fin && stage[k] == STAGE_BS_COMPUTE;
-    const int64_t nstage = stage[k] == STAGE_UPLOAD ? after_upload : stage[k] + 1;
-    const float D = data_bits[k], C = cycles[k];
-    float next_work;
-    switch (std::min<int64_t>(nstage, 3)) {
-      case 0: next_work = D; break;
-      case 1: next_work = p.lam * C; break;
-      case 2: next_work = p.uav_compute ? p.one_minus_lam * D + p.mu_lam * D : D; break;
-      default: next_work = p.uav_compute ? p.one_minus_lam * C : C; break;
-    }
-    int64_t st = fin ? nstage : stage[k];
-    float ew = fin ? next_work : entry_work[k];
-    float r = fin ? next_work : rem[k];
-    o_entry_slot[k] = fin ? next_slot : entry_slot[k];
-    o_up[k] = uploaded ? gen_slot[k] : io.upload_gen[n * K + k];
-    o_del[k] = dlv ? gen_slot[k] : io.deliver_gen[n * K + k];
-    const float new_data = p.data_lo + p.data_span * task_u[2 * k];
-    const float new_cyc = p.cyc_lo + p.cyc_span * task_u[2 * k + 1];
-    const int64_t own = w.served1[k] ? hop1[k] : owner[k];
-    o_stage[k] = dlv ? 0 : st;
-    rem[k] = dlv ? new_data : r;
-    o_ew[k] = dlv ? new_data : ew;
-    o_owner[k] = dlv ? -1 : own;
-    o_data[k] = dlv ? new_data : D;
-    o_cyc[k] = dlv ? new_cyc : C;
-    o_gen[k] = dlv ? next_slot : gen_slot[k];
-    delivered[k] = dlv;
+    const I sg = stage[k];
+    const I fin = rem[k] <= vs(p.finish_tol) * w.ew_in[k];
+    const I uploaded = fin & (sg == is(STAGE_UPLOAD));
+    const I delivered = fin & (sg == is(STAGE_BS_COMPUTE));
+    const I nstage = sg == is(STAGE_UPLOAD) ? after_upload : sg + 1;
+    const V D = w.data[k], C = w.cyc[k];
+    const V work2 = p.uav_compute ? vs(p.one_minus_lam) * D + vs(p.mu_lam) * D : D;
+    const V work3 = p.uav_compute ? vs(p.one_minus_lam) * C : C;
+    const V next_work = nstage == is(1) ? vs(p.lam) * C
+                        : nstage == is(2) ? work2 : (nstage >= is(3) ? work3 : D);
+    const I st = fin ? nstage : sg;
+    const V e = fin ? next_work : w.ew_in[k];
+    const V r = fin ? next_work : rem[k];
+    w.oentry[k] = fin ? next_slot : w.entry_slot[k];
+    w.oup[k] = uploaded ? w.gen[k] : w.upg[k];
+    w.odel[k] = delivered ? w.gen[k] : w.delg[k];
+    const V new_data = vs(p.data_lo) + vs(p.data_span) * w.task_u[2 * k];
+    const V new_cyc = vs(p.cyc_lo) + vs(p.cyc_span) * w.task_u[2 * k + 1];
+    const I own = served1[k] ? hop1[k] : owner[k];
+    ostage[k] = delivered ? i0 : st;
+    rem[k] = delivered ? new_data : r;
+    ew[k] = delivered ? new_data : e;
+    oowner[k] = delivered ? im1 : own;
+    odata[k] = delivered ? new_data : D;
+    w.ocyc[k] = delivered ? new_cyc : C;
+    w.ogen[k] = delivered ? next_slot : w.gen[k];
+    dlv[k] = delivered;
   }
   // backlogs of the new state (observations.backlogs)
-  float* b1 = io.b1 + n * M;
-  float* b2 = io.b2 + n * M;
-  float* b3 = io.b3 + n * M;
   for (int64_t m = 0; m < M; ++m) {
-    RowSum s1(w.sums.data()), s2(s1.buf + w.sum_len), s3(s2.buf + w.sum_len);
+    RowSum<V> s1(w.sums.data()), s2(s1.buf + w.sum_len), s3(s2.buf + w.sum_len);
     for (int64_t k = 0; k < K; ++k) {
-      const bool mine = o_owner[k] == m;
-      s1.add((mine && o_stage[k] == STAGE_UAV_COMPUTE) ? rem[k] : 0.f);
-      s2.add((mine && o_stage[k] == STAGE_FORWARD) ? rem[k] : 0.f);
-      s3.add((mine && o_stage[k] == STAGE_BS_COMPUTE) ? rem[k] : 0.f);
+      const I mine = oowner[k] == is(static_cast<int32_t>(m));
+      s1.add((mine & (ostage[k] == is(STAGE_UAV_COMPUTE))) ? rem[k] : v0);
+      s2.add((mine & (ostage[k] == is(STAGE_FORWARD))) ? rem[k] : v0);
+      s3.add((mine & (ostage[k] == is(STAGE_BS_COMPUTE))) ? rem[k] : v0);
     }
-    b1[m] = s1.sum(); b2[m] = s2.sum(); b3[m] = s3.sum();
+    w.b1[m] = s1.sum(); w.b2[m] = s2.sum(); w.b3[m] = s3.sum();
   }
 
 #if defined(UAVMEC_STOP) && UAVMEC_STOP == 5
   return;
 #endif
   // observations, state and rewards of the new state (observe_tensors)
-  const float t_f = static_cast<float>(next_slot);
-  const float t_frac = t_f / p.T_f;
-  float* au = io.aoi_uav + n * K;
-  float* ab = io.aoi_bs + n * K;
+  const V t_f = tof(next_slot);
+  const V t_frac = t_f / p.T_f;
+  V *au = w.au.data(), *ab = w.ab.data();
   for (int64_t k = 0; k < K; ++k) {
-    au[k] = t_f - static_cast<float>(o_up[k]);
-    ab[k] = t_f - static_cast<float>(o_del[k]);
+    au[k] = t_f - tof(w.oup[k]);
+    ab[k] = t_f - tof(w.odel[k]);
   }
-  // the UAV observations' shared entries, computed once: A^U / scale, stage-0 flags,
-  // upload fractions (w.best, w.arg, w.lg are free again), UAV positions / area
-  float* aoi_o = w.best.data();
-  float* stage0 = w.arg.data();
-  float* upload = w.lg.data();
-  float* pos_o = w.pos.data();
+  // the UAV observations' shared entries, computed once: A^U / scale, stage-0 flags, upload
+  // fractions, UAV positions / area
+  V *aoi_o = w.aoi_o.data(), *stage0 = w.stage0.data(), *upload = w.upload.data();
+  V* pos_o = w.pos_o.data();
+  const V* vel = w.vel.data();
   for (int64_t k = 0; k < K; ++k) {
-    const bool s0 = o_stage[k] == 0;
+    const I s0 = ostage[k] == i0;
     aoi_o[k] = au[k] / p.aoi_scale;
-    stage0[k] = s0 ? 1.f : 0.f;
-    upload[k] = s0 ? rem[k] / o_data[k] : 0.f;
+    stage0[k] = f01(s0);
+    upload[k] = s0 ? rem[k] / odata[k] : v0;
   }
+  for (int64_t j = 0; j < 2 * M; ++j) pos_o[j] = nxy[j] / p.area;
   for (int64_t m = 0; m < M; ++m) {
-    pos_o[2 * m] = w.x[m] / p.area;
-    pos_o[2 * m + 1] = w.y[m] / p.area;
-  }
-  for (int64_t m = 0; m < M; ++m) {
-    float* o = io.uav_obs + (n * M + m) * OU;
-    std::copy(aoi_o, aoi_o + K, o);
-    for (int64_t k = 0; k < K; ++k) o[K + k] = w.rate1[m * K + k] / p.rate_ref;
+    V* o = w.uobs.data() + m * OU;
+    const I um = is(static_cast<int32_t>(m));
     for (int64_t k = 0; k < K; ++k) {
-      o[2 * K + 2 * k] = (dxy[2 * k] - w.x[m]) / p.area;
-      o[2 * K + 2 * k + 1] = (dxy[2 * k + 1] - w.y[m]) / p.area;
+      o[k] = aoi_o[k];
+      o[K + k] = rate1[m * K + k] / p.rate_ref;
+      o[2 * K + 2 * k] = (dxy[2 * k] - nxy[2 * m]) / p.area;
+      o[2 * K + 2 * k + 1] = (dxy[2 * k + 1] - nxy[2 * m + 1]) / p.area;
+      o[4 * K + k] = stage0[k];
+      o[5 * K + k] = f01((ostage[k] == i0) & (oowner[k] == um));
+      o[6 * K + k] = upload[k];
+      o[7 * K + k] = f01(dist1[m * K + k] <= vs(p.coverage));
     }
-    std::copy(stage0, stage0 + K, o + 4 * K);
-    for (int64_t k = 0; k < K; ++k) o[5 * K + k] = (o_stage[k] == 0 && o_owner[k] == m) ? 1.f : 0.f;
-    std::copy(upload, upload + K, o + 6 * K);
-    for (int64_t k = 0; k < K; ++k) o[7 * K + k] = w.dist1[m * K + k] <= p.coverage ? 1.f : 0.f;
     o[8 * K] = pos_o[2 * m];
     o[8 * K + 1] = pos_o[2 * m + 1];
-    o[8 * K + 2] = o_vel[2 * m];
-    o[8 * K + 3] = o_vel[2 * m + 1];
+    o[8 * K + 2] = vel[2 * m];
+    o[8 * K + 3] = vel[2 * m + 1];
     std::copy(pos_o, pos_o + 2 * M, o + 8 * K + 4);
     o[OU - 1] = t_frac;
   }
-  float* bo = io.bs_obs + n * OB;
+  V* bo = w.bobs.data();
   for (int64_t k = 0; k < K; ++k) bo[k] = ab[k] / p.aoi_scale;
-  for (int64_t j = 0; j < M * L; ++j) {
-    w.arg[j] = 1.f + p.uav_power * gain2[j] / p.noise;
-    w.arg[M * L + j] = 1.f + interf[j] / p.noise;
+  for (int64_t j = 0; j < ML; ++j) {
+    w.arg[j] = v1 + vs(p.uav_power) * gain2[j] / p.noise;
+    w.arg[ML + j] = v1 + interf[j] / p.noise;
   }
-  log2_n(w.arg.data(), w.lg.data(), 2 * M * L);
-  for (int64_t j = 0; j < 2 * M * L; ++j) bo[K + j] = w.lg[j] / p.hop2_ref;
+  log2_n(reinterpret_cast<float*>(w.arg.data()), reinterpret_cast<float*>(w.lg.data()),
+         2 * ML * W);
+  for (int64_t j = 0; j < 2 * ML; ++j) bo[K + j] = w.lg[j] / p.hop2_ref;
   for (int64_t m = 0; m < M; ++m) {
-    bo[K + 2 * M * L + m] = b1[m] / p.mean_c;
-    bo[K + 2 * M * L + M + m] = b2[m] / p.mean_d;
-    bo[K + 2 * M * L + 2 * M + m] = b3[m] / p.mean_c;
+    bo[K + 2 * ML + m] = w.b1[m] / p.mean_c;
+    bo[K + 2 * ML + M + m] = w.b2[m] / p.mean_d;
+    bo[K + 2 * ML + 2 * M + m] = w.b3[m] / p.mean_c;
   }
   bo[OB - 1] = t_frac;
-  float* st = io.state + n * S;
+  V* st = w.st.data();
   for (int64_t k = 0; k < K; ++k) {
     st[k] = aoi_o[k];
     st[K + k] = ab[k] / p.aoi_scale;
     st[2 * K + 2 * k] = dxy[2 * k] / p.area;
     st[2 * K + 2 * k + 1] = dxy[2 * k + 1] / p.area;
-    for (int64_t i = 0; i < 4; ++i) st[(4 + i) * K + k] = o_stage[k] == i ? 1.f : 0.f;
-    st[8 * K + k] = rem[k] / std::max(o_ew[k], p.tiny_sum);
-    for (int64_t m = 0; m < M; ++m) st[9 * K + m * K + k] = o_owner[k] == m ? 1.f : 0.f;
+    for (int32_t i = 0; i < 4; ++i) st[(4 + i) * K + k] = f01(ostage[k] == is(i));
+    st[8 * K + k] = rem[k] / vmax(ew[k], vs(p.tiny_sum));
+    for (int64_t m = 0; m < M; ++m)
+      st[9 * K + m * K + k] = f01(oowner[k] == is(static_cast<int32_t>(m)));
   }
   {
-    float* u = st + K * (9 + M);
+    V* u = st + K * (9 + M);
     std::copy(pos_o, pos_o + 2 * M, u);
-    std::copy(o_vel, o_vel + 2 * M, u + 2 * M);
+    std::copy(vel, vel + 2 * M, u + 2 * M);
     std::copy(bo + K, bo + OB, u + 4 * M);
   }
   // rewards (TwoHopAoIEnv.rewards) and the coverage shaping (env/shaping.py)
-  float all_sum = 0.f, bs_sum = 0.f;
+  V all_sum = v0, bs_sum = v0;
   for (int64_t k = 0; k < K; ++k) { all_sum += au[k]; bs_sum += ab[k]; }
-  const float all_mean = all_sum / static_cast<float>(K);
-  float f = 0.f;
+  const V all_mean = all_sum / static_cast<float>(K);
+  V f = v0;
   if (p.shaping) {
-    RowSum before(w.sums.data()), after(before.buf + w.sum_len);
+    const V* oxy = w.oxy.data();
+    RowSum<V> before(w.sums.data()), after(before.buf + w.sum_len);
     for (int64_t k = 0; k < K; ++k) {
-      float nb = hnorm(oxy[0] - dxy[2 * k], oxy[1] - dxy[2 * k + 1]);
-      float na = w.dist1[k];
+      V nb = vhnorm(oxy[0] - dxy[2 * k], oxy[1] - dxy[2 * k + 1]);
+      V na = dist1[k];
       for (int64_t m = 1; m < M; ++m) {
-        nb = std::min(nb, hnorm(oxy[2 * m] - dxy[2 * k], oxy[2 * m + 1] - dxy[2 * k + 1]));
-        na = std::min(na, w.dist1[m * K + k]);
+        nb = vmin(nb, vhnorm(oxy[2 * m] - dxy[2 * k], oxy[2 * m + 1] - dxy[2 * k + 1]));
+        na = vmin(na, dist1[m * K + k]);
       }
       before.add(nb); after.add(na);
     }
-    const float phi_b = p.neg_shaping_scale * (before.sum() / static_cast<float>(K)) / p.coverage;
-    const float phi_a = p.neg_shaping_scale * (after.sum() / static_cast<float>(K)) / p.coverage;
-    f = p.shaping_gamma * phi_a - phi_b;
+    const V phi_b = vs(p.neg_shaping_scale) * (before.sum() / static_cast<float>(K)) / p.coverage;
+    const V phi_a = vs(p.neg_shaping_scale) * (after.sum() / static_cast<float>(K)) / p.coverage;
+    f = vs(p.shaping_gamma) * phi_a - phi_b;
   }
-  float* ru = io.r_uav + n * M;
+  V* ru = w.ru.data();
   if (p.voronoi) {
-    float own_sum[64], count[64];  // M ≤ 64, checked in slot()
-    for (int64_t m = 0; m < M; ++m) { own_sum[m] = 0.f; count[m] = 0.f; }
+    V *own_sum = w.own_sum.data(), *count = w.count.data();
+    for (int64_t m = 0; m < M; ++m) { own_sum[m] = v0; count[m] = v0; }
     for (int64_t k = 0; k < K; ++k) {
-      int64_t near = 0;
-      float dmin = w.dist1[k];
-      for (int64_t m = 1; m < M; ++m)
-        if (w.dist1[m * K + k] < dmin) { dmin = w.dist1[m * K + k]; near = m; }
-      own_sum[near] += au[k];
-      count[near] += 1.f;
+      I near = i0;
+      V dmin = dist1[k];
+      for (int64_t m = 1; m < M; ++m) {
+        const I closer = dist1[m * K + k] < dmin;
+        dmin = closer ? dist1[m * K + k] : dmin;
+        near = closer ? is(static_cast<int32_t>(m)) : near;
+      }
+      for (int64_t m = 0; m < M; ++m) {  // += 0 leaves the other UAVs' sums as they are
+        const I mine = near == is(static_cast<int32_t>(m));
+        own_sum[m] += mine ? au[k] : v0;
+        count[m] += f01(mine);
+      }
     }
     for (int64_t m = 0; m < M; ++m) {
-      const float mean = count[m] > 0.f ? own_sum[m] / std::max(count[m], 1.f) : all_mean;
-      ru[m] = p.neg_reward_scale * mean - p.penalty * (w.blocked[m] ? 1.f : 0.f);
+      const V mean = count[m] > v0 ? own_sum[m] / vmax(count[m], v1) : all_mean;
+      ru[m] = vs(p.neg_reward_scale) * mean - vs(p.penalty) * f01(w.blocked[m]);
     }
   } else {
     for (int64_t m = 0; m < M; ++m)
-      ru[m] = p.neg_reward_scale * all_mean - p.penalty * (w.blocked[m] ? 1.f : 0.f);
+      ru[m] = vs(p.neg_reward_scale) * all_mean - vs(p.penalty) * f01(w.blocked[m]);
   }
-  float rb = p.neg_reward_scale * (bs_sum / static_cast<float>(K));
+  V rb = vs(p.neg_reward_scale) * (bs_sum / static_cast<float>(K));
   if (p.shaping) {
     for (int64_t m = 0; m < M; ++m) ru[m] = ru[m] + f;
     rb = rb + f;
   }
-  io.r_bs[n] = rb;
-  io.truncated[n] = next_slot >= p.T;
+  w.rb[0] = rb;
+  w.truncated[0] = next_slot >= is(static_cast<int32_t>(p.T));
+
+  // the block's outputs, back to the batch-first layout
+  store_i64(w.next_slot.data(), 1, nv, io.o_t + n0);
+  store_i64(ostage, K, nv, io.o_stage + n0 * K);
+  store_tile(rem, K, nv, io.o_remaining + n0 * K);
+  store_tile(ew, K, nv, io.o_entry_work + n0 * K);
+  store_i64(w.oentry.data(), K, nv, io.o_entry_slot + n0 * K);
+  store_i64(oowner, K, nv, io.o_owner + n0 * K);
+  store_tile(odata, K, nv, io.o_data_bits + n0 * K);
+  store_tile(w.ocyc.data(), K, nv, io.o_cycles + n0 * K);
+  store_i64(w.ogen.data(), K, nv, io.o_gen_slot + n0 * K);
+  store_i64(w.oup.data(), K, nv, io.o_upload_gen + n0 * K);
+  store_i64(w.odel.data(), K, nv, io.o_deliver_gen + n0 * K);
+  store_tile(gain2, ML, nv, io.o_gain2 + n0 * ML);
+  store_tile(interf, ML, nv, io.o_interf + n0 * ML);
+  store_mask(dlv, K, nv, io.delivered + n0 * K);
+  store_i64(hop1, K, nv, io.hop1_uav + n0 * K);
+  store_mask(alloc, ML, nv, io.hop2_alloc + n0 * ML);
+  store_tile(power2, ML, nv, io.hop2_power + n0 * ML);
+  store_tile(bits2, M, nv, io.hop2_bits + n0 * M);
+  store_tile(w.b1.data(), M, nv, io.b1 + n0 * M);
+  store_tile(w.b2.data(), M, nv, io.b2 + n0 * M);
+  store_tile(w.b3.data(), M, nv, io.b3 + n0 * M);
+  store_tile(au, K, nv, io.aoi_uav + n0 * K);
+  store_tile(ab, K, nv, io.aoi_bs + n0 * K);
+  store_tile(w.uobs.data(), M * OU, nv, io.uav_obs + n0 * M * OU);
+  store_tile(bo, OB, nv, io.bs_obs + n0 * OB);
+  store_tile(st, S, nv, io.state + n0 * S);
+  store_tile(ru, M, nv, io.r_uav + n0 * M);
+  store_tile(w.rb.data(), 1, nv, io.r_bs + n0);
+  store_mask(w.truncated.data(), 1, nv, io.truncated + n0);
 }
 
 }  // namespace
@@ -734,8 +903,8 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   // differently from eager there (docs/performance.md, "The CPU kernel")
   at::sqrt_(hop2_dist);
   at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
-    Scratch w(p);
-    for (int64_t n = begin; n < end; ++n) one_env(p, io, n, w);
+    Lanes w(p);
+    for (int64_t n0 = begin; n0 < end; n0 += W) block_envs(p, io, n0, std::min(W, end - n0), w);
   });
 #endif
   return out;
