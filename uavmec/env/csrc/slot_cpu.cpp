@@ -219,54 +219,105 @@ inline void transpose8(__m256* r) {
 }
 #endif
 
-// tile[d][l] = src[l · D + d]: D floats of each of nv ≤ W environments (rows of src); lanes
-// past nv repeat the last environment, so that they compute on valid numbers
-inline void load_tile(const float* src, int64_t D, int64_t nv, V* tile) {
-  int64_t d = 0;
-#if defined(__AVX__)
-  if (nv == W) {
-    for (; d + 8 <= D; d += 8) {
-      __m256 r[8];
-      for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_loadu_ps(src + l * D + d);
-      transpose8(r);
-      for (int64_t i = 0; i < 8; ++i) tile[d + i] = (V)r[i];
-    }
-  }
+#if defined(__AVX2__)
+inline __m256i first_lanes(int64_t c) {  // the first c of 8 lanes set
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int32_t>(c)),
+                            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+}
 #endif
-  for (; d < D; ++d)
+
+// tile[d][l] = src[l · D + d]: D 32-bit numbers of each of nv ≤ W environments (the rows of
+// src); lanes past nv repeat the last environment, so that they compute on valid numbers
+template <typename T, typename VT>  // float and V, or int32_t and I
+inline void load_tile(const T* src, int64_t D, int64_t nv, VT* tile) {
+  static_assert(sizeof(T) == 4 && sizeof(VT) == 4 * W, "32-bit lanes");
+#if defined(__AVX2__)
+  const float* rows[8];
+  for (int64_t l = 0; l < 8; ++l)
+    rows[l] = reinterpret_cast<const float*>(src + std::min(l, nv - 1) * D);
+  for (int64_t d = 0; d < D; d += 8) {
+    const int64_t c = std::min<int64_t>(8, D - d);
+    __m256 r[8];
+    if (c == 8) {
+      for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_loadu_ps(rows[l] + d);
+    } else {
+      const __m256i mask = first_lanes(c);
+      for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_maskload_ps(rows[l] + d, mask);
+    }
+    transpose8(r);
+    for (int64_t i = 0; i < c; ++i) tile[d + i] = (VT)r[i];
+  }
+#else
+  for (int64_t d = 0; d < D; ++d)
     for (int64_t l = 0; l < W; ++l) tile[d][l] = src[std::min(l, nv - 1) * D + d];
+#endif
 }
 
 // dst[l · D + d] = tile[d][l] for the nv valid lanes
-inline void store_tile(const V* tile, int64_t D, int64_t nv, float* dst) {
-  int64_t d = 0;
-#if defined(__AVX__)
-  if (nv == W) {
-    for (; d + 8 <= D; d += 8) {
-      __m256 r[8];
-      for (int64_t i = 0; i < 8; ++i) r[i] = (__m256)tile[d + i];
-      transpose8(r);
-      for (int64_t l = 0; l < 8; ++l) _mm256_storeu_ps(dst + l * D + d, r[l]);
+template <typename T, typename VT>
+inline void store_tile(const VT* tile, int64_t D, int64_t nv, T* dst) {
+  static_assert(sizeof(T) == 4 && sizeof(VT) == 4 * W, "32-bit lanes");
+#if defined(__AVX2__)
+  for (int64_t d = 0; d < D; d += 8) {
+    const int64_t c = std::min<int64_t>(8, D - d);
+    __m256 r[8];
+    for (int64_t i = 0; i < 8; ++i) r[i] = i < c ? (__m256)tile[d + i] : _mm256_setzero_ps();
+    transpose8(r);
+    float* out = reinterpret_cast<float*>(dst) + d;
+    if (c == 8) {
+      for (int64_t l = 0; l < nv; ++l) _mm256_storeu_ps(out + l * D, r[l]);
+    } else {
+      const __m256i mask = first_lanes(c);
+      for (int64_t l = 0; l < nv; ++l) _mm256_maskstore_ps(out + l * D, mask, r[l]);
     }
   }
-#endif
-  for (int64_t l = 0; l < nv; ++l)
-    for (int64_t e = d; e < D; ++e) dst[l * D + e] = tile[e][l];
-}
-
-template <typename T>  // int64_t or bool
-inline void load_ints(const T* src, int64_t D, int64_t nv, I* tile) {
-  for (int64_t d = 0; d < D; ++d)
-    for (int64_t l = 0; l < W; ++l)
-      tile[d][l] = static_cast<int32_t>(src[std::min(l, nv - 1) * D + d]);
-}
-inline void store_i64(const I* tile, int64_t D, int64_t nv, int64_t* dst) {
+#else
   for (int64_t l = 0; l < nv; ++l)
     for (int64_t d = 0; d < D; ++d) dst[l * D + d] = tile[d][l];
+#endif
 }
-inline void store_mask(const I* tile, int64_t D, int64_t nv, bool* dst) {
-  for (int64_t l = 0; l < nv; ++l)
-    for (int64_t d = 0; d < D; ++d) dst[l * D + d] = tile[d][l] != 0;
+
+// store_tile through an L1 buffer (buf, W · D floats), then to dst with non-temporal stores:
+// the rows of a block's environments are one contiguous range of dst, and streaming it past
+// the caches saves reading the destination lines in first (for the observations and state,
+// ≈ 4 kB per environment, written once and read back by the next step, not by this one)
+inline void stream_tile(const V* tile, int64_t D, int64_t nv, float* dst, float* buf) {
+  store_tile(tile, D, nv, buf);
+  const int64_t n = nv * D;
+#if defined(__AVX__)
+  int64_t i = 0;
+  for (; i < n && (reinterpret_cast<uintptr_t>(dst + i) & 31) != 0; ++i) dst[i] = buf[i];
+  for (; i + 8 <= n; i += 8) _mm256_stream_ps(dst + i, _mm256_loadu_ps(buf + i));
+  for (; i < n; ++i) dst[i] = buf[i];
+#else
+  std::copy(buf, buf + n, dst);
+#endif
+}
+
+// Asks for the cache lines of [p, p + bytes): the next block's inputs are fetched while this
+// block computes (without it, reading them was ≈ a fifth of a call, measured by perf)
+inline void prefetch(const void* p, int64_t bytes) {
+  const char* c = static_cast<const char*>(p);
+  for (int64_t i = 0; i < bytes; i += 64) __builtin_prefetch(c + i, 0, 3);
+}
+
+// The int64 and bool entries go through int32 rows (tmp, nv · D of them): the rows of nv
+// environments are one contiguous range, so narrowing and widening are flat loops.
+inline void load_i64(const int64_t* src, int64_t D, int64_t nv, I* tile, int32_t* tmp) {
+  for (int64_t i = 0; i < nv * D; ++i) tmp[i] = static_cast<int32_t>(src[i]);
+  load_tile(tmp, D, nv, tile);
+}
+inline void load_mask(const bool* src, int64_t D, int64_t nv, I* tile, int32_t* tmp) {
+  for (int64_t i = 0; i < nv * D; ++i) tmp[i] = src[i] ? -1 : 0;
+  load_tile(tmp, D, nv, tile);
+}
+inline void store_i64(const I* tile, int64_t D, int64_t nv, int64_t* dst, int32_t* tmp) {
+  store_tile(tile, D, nv, tmp);
+  for (int64_t i = 0; i < nv * D; ++i) dst[i] = tmp[i];
+}
+inline void store_mask(const I* tile, int64_t D, int64_t nv, bool* dst, int32_t* tmp) {
+  store_tile(tile, D, nv, tmp);
+  for (int64_t i = 0; i < nv * D; ++i) dst[i] = tmp[i] != 0;
 }
 
 // Per-thread scratch of move_uavs (one environment at a time).
@@ -287,6 +338,8 @@ struct Lanes {
       st, ru, rb, own_sum, count;
   std::vector<I> eligible, bu, has, hop1, served1, holders, busy3, alloc, server, key,
       key_order, ostage, oowner, oentry, ogen, oup, odel, dlv, next_slot, truncated;
+  std::vector<int32_t> tmp;  // int32 rows of the int64 and bool entries
+  std::vector<float> rows;   // the rows of the observations of W environments
   int64_t sum_len;
   explicit Lanes(const Params& p) {
     const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, ML = M * L;
@@ -312,6 +365,8 @@ struct Lanes {
       v->resize(K);
     for (auto* v : {&blocked, &holders, &busy3}) v->resize(M);
     eligible.resize(M * K); alloc.resize(ML);
+    tmp.resize(W * std::max({K, M, ML}));
+    rows.resize(W * std::max({M * OU, OB, S}));
   }
 };
 
@@ -393,11 +448,25 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
   const V v0 = vs(0.f), v1 = vs(1.f);
   const I i0 = is(0), im1 = is(-1);
 
-  load_ints(io.t + n0, 1, nv, w.t.data());
+  {  // the next block's inputs (a prefetch past the last environment is harmless)
+    const int64_t n1 = n0 + W, f4 = sizeof(float), i8 = sizeof(int64_t);
+    for (const float* x : {io.remaining, io.entry_work, io.data_bits, io.cycles})
+      prefetch(x + n1 * K, W * K * f4);
+    for (const int64_t* x : {io.stage, io.entry_slot, io.owner, io.gen_slot, io.upload_gen,
+                             io.deliver_gen})
+      prefetch(x + n1 * K, W * K * i8);
+    prefetch(io.uav_a + n1 * M * A, W * M * A * f4);
+    prefetch(io.bs_a + n1 * AB, W * AB * f4);
+    prefetch(io.fade_u + n1 * ML, W * ML * f4);
+    prefetch(io.task_u + n1 * 2 * K, W * 2 * K * f4);
+    prefetch(io.dev_xy + n1 * 2 * K, W * 2 * K * f4);
+    prefetch(io.uav_xy + n1 * 2 * M, W * 2 * M * f4);
+  }
+  load_i64(io.t + n0, 1, nv, w.t.data(), w.tmp.data());
   load_tile(io.uav_xy + n0 * 2 * M, 2 * M, nv, w.oxy.data());
   load_tile(io.o_uav_xy + n0 * 2 * M, 2 * M, nv, w.nxy.data());  // what pass 1 wrote
   load_tile(io.o_uav_vel + n0 * 2 * M, 2 * M, nv, w.vel.data());
-  load_ints(io.collisions + n0 * M, M, nv, w.blocked.data());
+  load_mask(io.collisions + n0 * M, M, nv, w.blocked.data(), w.tmp.data());
   load_tile(io.hop2_dist + n0 * M, M, nv, w.dist2.data());
   load_tile(io.dev_xy + n0 * 2 * K, 2 * K, nv, w.dxy.data());
   load_tile(io.remaining + n0 * K, K, nv, w.rem_in.data());
@@ -408,12 +477,12 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
   load_tile(io.bs_a + n0 * AB, AB, nv, w.bsa.data());
   load_tile(io.fade_u + n0 * ML, ML, nv, w.fade_u.data());
   load_tile(io.task_u + n0 * 2 * K, 2 * K, nv, w.task_u.data());
-  load_ints(io.stage + n0 * K, K, nv, w.stage.data());
-  load_ints(io.entry_slot + n0 * K, K, nv, w.entry_slot.data());
-  load_ints(io.owner + n0 * K, K, nv, w.owner.data());
-  load_ints(io.gen_slot + n0 * K, K, nv, w.gen.data());
-  load_ints(io.upload_gen + n0 * K, K, nv, w.upg.data());
-  load_ints(io.deliver_gen + n0 * K, K, nv, w.delg.data());
+  load_i64(io.stage + n0 * K, K, nv, w.stage.data(), w.tmp.data());
+  load_i64(io.entry_slot + n0 * K, K, nv, w.entry_slot.data(), w.tmp.data());
+  load_i64(io.owner + n0 * K, K, nv, w.owner.data(), w.tmp.data());
+  load_i64(io.gen_slot + n0 * K, K, nv, w.gen.data(), w.tmp.data());
+  load_i64(io.upload_gen + n0 * K, K, nv, w.upg.data(), w.tmp.data());
+  load_i64(io.deliver_gen + n0 * K, K, nv, w.delg.data(), w.tmp.data());
   V* ua = w.ua.data();
   for (int64_t j = 0; j < M * A; ++j) ua[j] = vclamp1(ua[j]);
   const V *nxy = w.nxy.data(), *dxy = w.dxy.data(), *rem_in = w.rem_in.data();
@@ -798,22 +867,22 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
   w.truncated[0] = next_slot >= is(static_cast<int32_t>(p.T));
 
   // the block's outputs, back to the batch-first layout
-  store_i64(w.next_slot.data(), 1, nv, io.o_t + n0);
-  store_i64(ostage, K, nv, io.o_stage + n0 * K);
+  store_i64(w.next_slot.data(), 1, nv, io.o_t + n0, w.tmp.data());
+  store_i64(ostage, K, nv, io.o_stage + n0 * K, w.tmp.data());
   store_tile(rem, K, nv, io.o_remaining + n0 * K);
   store_tile(ew, K, nv, io.o_entry_work + n0 * K);
-  store_i64(w.oentry.data(), K, nv, io.o_entry_slot + n0 * K);
-  store_i64(oowner, K, nv, io.o_owner + n0 * K);
+  store_i64(w.oentry.data(), K, nv, io.o_entry_slot + n0 * K, w.tmp.data());
+  store_i64(oowner, K, nv, io.o_owner + n0 * K, w.tmp.data());
   store_tile(odata, K, nv, io.o_data_bits + n0 * K);
   store_tile(w.ocyc.data(), K, nv, io.o_cycles + n0 * K);
-  store_i64(w.ogen.data(), K, nv, io.o_gen_slot + n0 * K);
-  store_i64(w.oup.data(), K, nv, io.o_upload_gen + n0 * K);
-  store_i64(w.odel.data(), K, nv, io.o_deliver_gen + n0 * K);
+  store_i64(w.ogen.data(), K, nv, io.o_gen_slot + n0 * K, w.tmp.data());
+  store_i64(w.oup.data(), K, nv, io.o_upload_gen + n0 * K, w.tmp.data());
+  store_i64(w.odel.data(), K, nv, io.o_deliver_gen + n0 * K, w.tmp.data());
   store_tile(gain2, ML, nv, io.o_gain2 + n0 * ML);
   store_tile(interf, ML, nv, io.o_interf + n0 * ML);
-  store_mask(dlv, K, nv, io.delivered + n0 * K);
-  store_i64(hop1, K, nv, io.hop1_uav + n0 * K);
-  store_mask(alloc, ML, nv, io.hop2_alloc + n0 * ML);
+  store_mask(dlv, K, nv, io.delivered + n0 * K, w.tmp.data());
+  store_i64(hop1, K, nv, io.hop1_uav + n0 * K, w.tmp.data());
+  store_mask(alloc, ML, nv, io.hop2_alloc + n0 * ML, w.tmp.data());
   store_tile(power2, ML, nv, io.hop2_power + n0 * ML);
   store_tile(bits2, M, nv, io.hop2_bits + n0 * M);
   store_tile(w.b1.data(), M, nv, io.b1 + n0 * M);
@@ -821,12 +890,12 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
   store_tile(w.b3.data(), M, nv, io.b3 + n0 * M);
   store_tile(au, K, nv, io.aoi_uav + n0 * K);
   store_tile(ab, K, nv, io.aoi_bs + n0 * K);
-  store_tile(w.uobs.data(), M * OU, nv, io.uav_obs + n0 * M * OU);
-  store_tile(bo, OB, nv, io.bs_obs + n0 * OB);
-  store_tile(st, S, nv, io.state + n0 * S);
+  stream_tile(w.uobs.data(), M * OU, nv, io.uav_obs + n0 * M * OU, w.rows.data());
+  stream_tile(bo, OB, nv, io.bs_obs + n0 * OB, w.rows.data());
+  stream_tile(st, S, nv, io.state + n0 * S, w.rows.data());
   store_tile(ru, M, nv, io.r_uav + n0 * M);
   store_tile(w.rb.data(), 1, nv, io.r_bs + n0);
-  store_mask(w.truncated.data(), 1, nv, io.truncated + n0);
+  store_mask(w.truncated.data(), 1, nv, io.truncated + n0, w.tmp.data());
 }
 
 }  // namespace
@@ -905,6 +974,9 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
     Lanes w(p);
     for (int64_t n0 = begin; n0 < end; n0 += W) block_envs(p, io, n0, std::min(W, end - n0), w);
+#if defined(__AVX__)
+    _mm_sfence();  // the streamed stores are visible before the call returns
+#endif
   });
 #endif
   return out;
