@@ -62,17 +62,6 @@ struct Params {
   }
 };
 
-inline float clamp1(float x) {  // torch.clamp(x, -1, 1): NaN stays NaN
-  return x < -1.f ? -1.f : (x > 1.f ? 1.f : x);
-}
-inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
-// A Python scalar divided by a tensor: torch's Tensor.__rtruediv__ is reciprocal() * c.
-inline float rdiv(float c, float x) { return (1.f / x) * c; }
-
-// torch.linalg.vector_norm of a 2-vector on the CPU: sqrt(fma(dy, dy, dx·dx)) in float32
-// (matches it bit for bit on 99.3 % of random pairs; the rest by one ulp).
-inline float hnorm(float dx, float dy) { return std::sqrt(std::fma(dy, dy, dx * dx)); }
-
 // log2 and log1p over n contiguous floats with the SLEEF functions torch's AVX-512
 // kernels call (Vectorized<float>::log2 / log1p), 16 lanes at a time (8 with AVX2
 // only), so the results are the eager env's bit for bit wherever its loops run
@@ -165,20 +154,25 @@ constexpr int64_t W = 8;
 typedef float V __attribute__((vector_size(4 * W)));
 typedef int32_t I __attribute__((vector_size(4 * W)));  // lane masks are −1 / 0
 
-inline V vs(float x) { return V{} + x; }
+inline V vs(float x) { return V{} + x; }  // x in every lane
 inline I is(int32_t x) { return I{} + x; }
-inline V f01(I m) { return m ? vs(1.f) : vs(0.f); }
+inline V f01(I m) { return m ? vs(1.f) : vs(0.f); }  // a mask as 1.f / 0.f
+// torch.clamp(x, -1, 1): NaN stays NaN
 inline V vclamp1(V x) { return x < vs(-1.f) ? vs(-1.f) : (x > vs(1.f) ? vs(1.f) : x); }
-inline V vmax(V a, V b) { return a < b ? b : a; }  // std::max
-inline V vmin(V a, V b) { return b < a ? b : a; }  // std::min
+inline V vclampf(V x, float lo, float hi) {
+  return x < vs(lo) ? vs(lo) : (x > vs(hi) ? vs(hi) : x);
+}
+inline V vmax(V a, V b) { return a < b ? b : a; }  // std::max(a, b), lane by lane
+inline V vmin(V a, V b) { return b < a ? b : a; }  // std::min(a, b)
+// A Python scalar divided by a tensor: torch's Tensor.__rtruediv__ is reciprocal() * c.
 inline V vrdiv(float c, V x) { return (vs(1.f) / x) * c; }
-inline V tof(I x) { return __builtin_convertvector(x, V); }
+inline V tof(I x) { return __builtin_convertvector(x, V); }  // static_cast<float>, per lane
 inline bool any(I m) {
   bool r = false;
   for (int64_t l = 0; l < W; ++l) r |= m[l] != 0;
   return r;
 }
-inline V vsqrt(V x) {
+inline V vsqrt(V x) {  // correctly rounded, as std::sqrt
 #if defined(__AVX__)
   return (V)_mm256_sqrt_ps((__m256)x);
 #else
@@ -196,7 +190,9 @@ inline V vfma(V a, V b, V c) {
   return r;
 #endif
 }
-inline V vhnorm(V dx, V dy) { return vsqrt(vfma(dy, dy, dx * dx)); }  // hnorm, per lane
+// torch.linalg.vector_norm of a 2-vector on the CPU: sqrt(fma(dy, dy, dx·dx)) in float32
+// (matches it bit for bit on 99.3 % of random pairs; the rest by one ulp).
+inline V vhnorm(V dx, V dy) { return vsqrt(vfma(dy, dy, dx * dx)); }
 
 #if defined(__AVX__)
 // r[i] = row i of an 8 × 8 block of floats → r[j] = its column j
@@ -320,16 +316,10 @@ inline void store_mask(const I* tile, int64_t D, int64_t nv, bool* dst, int32_t*
   for (int64_t i = 0; i < nv * D; ++i) dst[i] = tmp[i] != 0;
 }
 
-// Per-thread scratch of move_uavs (one environment at a time).
-struct Scratch {
-  std::vector<float> px, py, x, y;
-  std::vector<int32_t> blocked;
-  explicit Scratch(const Params& p) : px(p.M), py(p.M), x(p.M), y(p.M), blocked(p.M) {}
-};
-
 // Per-thread tiles of one block of W environments, [feature][lane].
 struct Lanes {
   // inputs (as in the state, actions and randomness; the new positions from pass 1)
+  std::vector<V> move, px, py, x, y;  // pass 1
   std::vector<V> oxy, nxy, vel, dist2, dxy, rem_in, ew_in, data, cyc, ua, bsa, fade_u, task_u;
   std::vector<I> t, stage, entry_slot, owner, gen, upg, delg, blocked;
   // intermediates and outputs
@@ -345,7 +335,8 @@ struct Lanes {
     const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, ML = M * L;
     const int64_t OU = 8 * K + 2 * M + 5, OB = K + 2 * M * L + 3 * M + 1;
     const int64_t S = K * (9 + M) + 7 * M + 2 * M * L + 1;
-    for (auto* v : {&oxy, &nxy, &vel, &pos_o}) v->resize(2 * M);
+    for (auto* v : {&move, &oxy, &nxy, &vel, &pos_o}) v->resize(2 * M);
+    for (auto* v : {&px, &py, &x, &y}) v->resize(M);
     for (auto* v : {&dist2, &bits2, &b1, &b2, &b3, &ru, &own_sum, &count}) v->resize(M);
     for (auto* v : {&rem_in, &ew_in, &data, &cyc, &best, &rem, &ew, &odata, &ocyc, &au, &ab,
                     &aoi_o, &stage0, &upload})
@@ -391,51 +382,57 @@ struct Io {
   float* hop2_dist;
 };
 
-// Pass 1 of the slot (slot() runs it for every env, then at::sqrt_ on the UAV–BS distances,
-// then one_env for every env): step 1, moving the UAVs (SPEC §9 step 1, physics.move_uavs),
-// from the clamped move entries of the actions; writes positions, velocities, collisions and
-// the squared UAV–BS distances.
-void move_uavs(const Params& p, const Io& io, int64_t n, Scratch& w) {
+// Pass 1 of the slot (slot() runs it for every block of environments, then at::sqrt_ on the
+// UAV–BS distances, then block_envs for every block): step 1, moving the UAVs (SPEC §9 step 1,
+// physics.move_uavs), from the clamped move entries of the actions; writes positions,
+// velocities, collisions and the squared UAV–BS distances.
+void move_uavs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w) {
   const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1;
-  const float* ua = io.uav_a + n * M * A;
-  const float* oxy = io.uav_xy + n * M * 2;
-  float* o_xy = io.o_uav_xy + n * M * 2;
+  V *mv = w.move.data(), *oxy = w.oxy.data();
+  for (int64_t l = 0; l < W; ++l) {  // the two move entries of each UAV's action
+    const float* ua = io.uav_a + (n0 + std::min(l, nv - 1)) * M * A;
+    for (int64_t m = 0; m < M; ++m) { mv[2 * m][l] = ua[m * A]; mv[2 * m + 1][l] = ua[m * A + 1]; }
+  }
+  load_tile(io.uav_xy + n0 * 2 * M, 2 * M, nv, oxy);
+  V *px = w.px.data(), *py = w.py.data(), *x = w.x.data(), *y = w.y.data();
+  I* blocked = w.blocked.data();
   for (int64_t m = 0; m < M; ++m) {
-    const float dx = clamp1(ua[m * A]) * p.max_step, dy = clamp1(ua[m * A + 1]) * p.max_step;
-    const float len = hnorm(dx, dy);
-    const float scale = len > p.max_step ? rdiv(p.max_step, std::max(len, p.tiny_len)) : 1.f;
-    w.px[m] = clampf(oxy[2 * m] + dx * scale, 0.f, p.area);
-    w.py[m] = clampf(oxy[2 * m + 1] + dy * scale, 0.f, p.area);
-    w.x[m] = w.px[m]; w.y[m] = w.py[m]; w.blocked[m] = 0;
+    const V dx = vclamp1(mv[2 * m]) * p.max_step, dy = vclamp1(mv[2 * m + 1]) * p.max_step;
+    const V len = vhnorm(dx, dy);
+    const V scale = len > vs(p.max_step) ? vrdiv(p.max_step, vmax(len, vs(p.tiny_len))) : vs(1.f);
+    px[m] = vclampf(oxy[2 * m] + dx * scale, 0.f, p.area);
+    py[m] = vclampf(oxy[2 * m + 1] + dy * scale, 0.f, p.area);
+    x[m] = px[m]; y[m] = py[m]; blocked[m] = is(0);
   }
   for (int64_t round = 0; round < M; ++round) {
-    bool changed = false;
+    I changed = is(0);
     for (int64_t m = 0; m < M; ++m) {
-      if (w.blocked[m]) continue;
-      for (int64_t j = 0; j < M; ++j) {
-        if (j != m && hnorm(w.x[m] - w.x[j], w.y[m] - w.y[j]) < p.min_sep) {
-          w.blocked[m] = 1; changed = true; break;
-        }
-      }
+      I close = is(0);
+      for (int64_t j = 0; j < M; ++j)
+        if (j != m) close |= vhnorm(x[m] - x[j], y[m] - y[j]) < vs(p.min_sep);
+      changed |= close & ~blocked[m];
+      blocked[m] |= close;
     }
-    if (!changed) break;  // the same positions every later round
+    if (!any(changed)) break;  // the same positions every later round
     for (int64_t m = 0; m < M; ++m) {
-      w.x[m] = w.blocked[m] ? oxy[2 * m] : w.px[m];
-      w.y[m] = w.blocked[m] ? oxy[2 * m + 1] : w.py[m];
+      x[m] = blocked[m] ? oxy[2 * m] : px[m];
+      y[m] = blocked[m] ? oxy[2 * m + 1] : py[m];
     }
   }
-  float* o_vel = io.o_uav_vel + n * M * 2;
+  V *nxy = w.nxy.data(), *vel = w.vel.data(), *d2 = w.dist2.data();
   for (int64_t m = 0; m < M; ++m) {
-    o_xy[2 * m] = w.x[m]; o_xy[2 * m + 1] = w.y[m];
-    o_vel[2 * m] = (w.x[m] - oxy[2 * m]) / p.max_step;
-    o_vel[2 * m + 1] = (w.y[m] - oxy[2 * m + 1]) / p.max_step;
-    io.collisions[n * M + m] = w.blocked[m] != 0;
+    nxy[2 * m] = x[m]; nxy[2 * m + 1] = y[m];
+    vel[2 * m] = (x[m] - oxy[2 * m]) / p.max_step;
+    vel[2 * m + 1] = (y[m] - oxy[2 * m + 1]) / p.max_step;
     // physics.uav_bs_distance before its torch.sqrt: ((xy − bs)²).sum(−1) + Δh²
-    const float ex = w.x[m] - p.bs_x, ey = w.y[m] - p.bs_y;
-    io.hop2_dist[n * M + m] = (ex * ex + ey * ey) + p.dz2;
+    const V ex = x[m] - p.bs_x, ey = y[m] - p.bs_y;
+    d2[m] = (ex * ex + ey * ey) + p.dz2;
   }
+  store_tile(nxy, 2 * M, nv, io.o_uav_xy + n0 * 2 * M);
+  store_tile(vel, 2 * M, nv, io.o_uav_vel + n0 * 2 * M);
+  store_mask(blocked, M, nv, io.collisions + n0 * M, w.tmp.data());
+  store_tile(d2, M, nv, io.hop2_dist + n0 * M);
 }
-
 
 // Pass 2 of the slot, the rest of it after move_uavs, for the nv ≤ W environments n0 … n0 + nv − 1
 // at once (one per lane): reads back the positions, velocities and collisions that pass 1
@@ -963,8 +960,8 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   io.hop2_dist = hop2_dist.data_ptr<float>();
 #if !defined(UAVMEC_STOP) || UAVMEC_STOP > 0
   at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
-    Scratch w(p);
-    for (int64_t n = begin; n < end; ++n) move_uavs(p, io, n, w);
+    Lanes w(p);
+    for (int64_t n0 = begin; n0 < end; n0 += W) move_uavs(p, io, n0, std::min(W, end - n0), w);
   });
   // eager's torch.sqrt of physics.uav_bs_distance, called as eager calls it: on an MKL
   // build it runs MKL's vsSqrt, which is correctly rounded on some CPUs and not on others
