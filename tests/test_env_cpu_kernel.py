@@ -12,9 +12,10 @@ from __future__ import annotations
 import pytest
 import torch
 
-from test_env_batch_last import SCENARIOS, _rollout
+from test_env_batch_last import SCENARIOS, _actions, _rollout
 from uavmec import make_env
 from uavmec.env.cpu_kernel import CpuKernelSlot, kernel_params
+from uavmec.env.state import EnvState
 
 pytestmark = pytest.mark.usefixtures("needs_kernel")
 
@@ -33,9 +34,33 @@ def test_cpu_kernel_equals_eager(name):
         assert counts["noma"] > 0
 
 
-@pytest.mark.parametrize("batch", [(), (1,), (2, 3)], ids=["()", "(1,)", "(2,3)"])
+@pytest.mark.parametrize("batch", [(), (1,), (2, 3), (21,)], ids=["()", "(1,)", "(2,3)", "(21,)"])
 def test_cpu_kernel_any_batch_shape(batch):
+    """The kernel runs blocks of 8 envs, one per vector lane: a batch of 1, 6 or 21 envs
+    ends in a partial block (its spare lanes compute on a copy of the last env and are
+    not written)."""
     _rollout({}, batch=batch, steps=30, make_slot=kernel_slot)
+
+
+def test_cpu_kernel_lanes_are_independent():
+    """An env's slot does not depend on which lane, block or batch it runs in: the same
+    state, actions and randomness give the same outputs, bit for bit, in a batch of 1 and
+    at position 13 (second block, lane 5) of a batch of 21 whose other envs differ."""
+    env = make_env(batch_size=(21,), seed=5, num_uavs=7, area_m=60.0, min_separation_m=12.0)
+    gen = torch.Generator().manual_seed(5)
+    env.reset()
+    slot = kernel_slot(env)
+    for _ in range(12):  # a state some way into the episode, with collisions
+        ua, ba = _actions(env, gen)
+        env._state, env._info, _ = slot(env.state, ua, ba, env.draw_slot_randomness())
+    ua, ba = _actions(env, gen)
+    s, rnd = env.state, env.draw_slot_randomness()
+    state, info, flat = slot(s, ua, ba, rnd)
+    one = EnvState(**{k: v[13:14] for k, v in s.as_dict().items()})
+    state1, info1, flat1 = slot(one, ua[13:14], ba[13:14], tuple(r[13:14] for r in rnd))
+    for key, v in {**state.as_dict(), **flat}.items():
+        w = {**state1.as_dict(), **flat1}[key]
+        assert torch.equal(v[13:14], w), key
 
 
 @pytest.mark.parametrize("obs_dtype", ["float16", "bfloat16"])

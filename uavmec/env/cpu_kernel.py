@@ -1,12 +1,13 @@
-"""The fast mode on the CPU: the slot as one C++ loop over the environments.
+"""The fast mode on the CPU: the slot as one C++ loop over blocks of 8 environments.
 
 :class:`CpuKernelSlot` runs ``csrc/slot_cpu.cpp``, a transcription of
 :meth:`TwoHopAoIEnv._transition` (slot, observations, state, rewards, shaping, the
-truncation flag) that walks one environment at a time: its few kB of state, actions
-and intermediates stay in the L1 cache and every output is written once, in the env's
-batch-first layout. The compiled tensor graphs (:mod:`uavmec.env.batch_last`) instead
-write and read back ≈ 77 full-batch intermediates per step. Measured in
-docs/performance.md ("The CPU kernel").
+truncation flag) that walks the batch in blocks of 8 environments, one per lane of a
+256-bit vector, so that each instruction does its op for 8 environments. A block's state,
+actions and intermediates (≈ 60 kB) stay in the L1/L2 caches and every output is written
+once, in the env's batch-first layout. The compiled tensor graphs
+(:mod:`uavmec.env.batch_last`) instead write and read back ≈ 77 full-batch intermediates
+per step. Measured in docs/performance.md ("The CPU kernel", "The kernel in lanes").
 
 The C++ source is compiled on first use by :func:`torch.utils.cpp_extension.load`
 (a C++ compiler and ninja are needed; the build is cached under

@@ -1,13 +1,16 @@
-// The fast mode's CPU slot: SPEC §3–§9 and the observations, one environment at a time.
+// The fast mode's CPU slot: SPEC §3–§9 and the observations, 8 environments at a time.
 //
 // A third transcription of TwoHopAoIEnv._transition (uavmec/env/two_hop.py, the
-// reference; uavmec/env/batch_last.py is the second). Each environment's state,
-// actions and randomness are a few kB, so walking them one environment at a time keeps
-// every intermediate in L1 and writes each output once, in the env's batch-first
-// layout; the compiled tensor graphs materialise ≈ 77 full-batch intermediates per
-// step instead (docs/performance.md). Same operation order as the tensor code where
-// float32 rounding could differ; built with -ffp-contract=off so that no multiply-add
-// is fused. Held equal to the eager env by tests/test_env_cpu_kernel.py.
+// reference; uavmec/env/batch_last.py is the second). It walks the batch in blocks of
+// W = 8 environments, one per lane of a 256-bit vector: every scalar of the slot is a vector
+// of 8 floats or int32s (GCC vector types), so one instruction does the op for 8
+// environments. A block's state, actions and randomness are transposed into tiles
+// [feature][lane], its ≈ 60 kB of intermediates stay in L1/L2, and each output is written
+// once, transposed back to the env's batch-first layout (the observations and state
+// streamed past the caches); the compiled tensor graphs materialise ≈ 77 full-batch
+// intermediates per step instead (docs/performance.md). Same operation order as the tensor
+// code where float32 rounding could differ; built with -ffp-contract=off so that no
+// multiply-add is fused. Held equal to the eager env by tests/test_env_cpu_kernel.py.
 //
 // Python scalars reach torch's float32 ops rounded to float32; the wrapper
 // (uavmec/env/cpu_kernel.py) passes every constant as the double Python computes,
@@ -26,8 +29,9 @@
 #include <vector>
 
 // Profiling hook: built with -DUAVMEC_STOP=i (UAVMEC_KERNEL_CFLAGS, see cpu_kernel.py),
-// each environment stops before step i + 1 of one_env (1: after the motion, ..., 4:
-// after the service, 5: before the observations; 0: outputs allocated, nothing run),
+// each block of environments stops before step i + 1 of block_envs (1: after the motion and
+// the loads, ..., 4: after the service, 5: before the observations; 0: outputs allocated,
+// nothing run),
 // so that timing the builds splits a step's cost by stage (docs/performance.md). The
 // outputs of such a build are garbage.
 
@@ -173,7 +177,7 @@ inline bool any(I m) {
   return r;
 }
 inline V vsqrt(V x) {  // correctly rounded, as std::sqrt
-#if defined(__AVX__)
+#if defined(__AVX2__)
   return (V)_mm256_sqrt_ps((__m256)x);
 #else
   V r;
@@ -182,7 +186,7 @@ inline V vsqrt(V x) {  // correctly rounded, as std::sqrt
 #endif
 }
 inline V vfma(V a, V b, V c) {
-#if defined(__FMA__)
+#if defined(__AVX2__) && defined(__FMA__)
   return (V)_mm256_fmadd_ps((__m256)a, (__m256)b, (__m256)c);
 #else
   V r;
@@ -194,7 +198,7 @@ inline V vfma(V a, V b, V c) {
 // (matches it bit for bit on 99.3 % of random pairs; the rest by one ulp).
 inline V vhnorm(V dx, V dy) { return vsqrt(vfma(dy, dy, dx * dx)); }
 
-#if defined(__AVX__)
+#if defined(__AVX2__)
 // r[i] = row i of an 8 × 8 block of floats → r[j] = its column j
 inline void transpose8(__m256* r) {
   __m256 t[8], u[8];
@@ -280,7 +284,7 @@ inline void store_tile(const VT* tile, int64_t D, int64_t nv, T* dst) {
 inline void stream_tile(const V* tile, int64_t D, int64_t nv, float* dst, float* buf) {
   store_tile(tile, D, nv, buf);
   const int64_t n = nv * D;
-#if defined(__AVX__)
+#if defined(__AVX2__)
   int64_t i = 0;
   for (; i < n && (reinterpret_cast<uintptr_t>(dst + i) & 31) != 0; ++i) dst[i] = buf[i];
   for (; i + 8 <= n; i += 8) _mm256_stream_ps(dst + i, _mm256_loadu_ps(buf + i));
@@ -971,7 +975,7 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   at::parallel_for(0, N, 256, [&](int64_t begin, int64_t end) {
     Lanes w(p);
     for (int64_t n0 = begin; n0 < end; n0 += W) block_envs(p, io, n0, std::min(W, end - n0), w);
-#if defined(__AVX__)
+#if defined(__AVX2__)
     _mm_sfence();  // the streamed stores are visible before the call returns
 #endif
   });
