@@ -1,0 +1,112 @@
+"""A/B of the CPU kernel against an earlier commit's kernel, windows alternated in one process.
+
+Builds ``uavmec/env/csrc/slot_cpu.cpp`` as it was at ``--base`` (``git show``, so run it
+in a clone) beside the current one, and times ``env.step_tensors`` (the whole env step
+without TorchRL plumbing; actions drawn once beforehand, so the timing is the env's own)
+with each kernel in turn on the same env, ``--windows`` rounds of alternated windows at
+each B. The ratio is taken per pair of windows, so load drifting on a shared machine
+cannot fake it (docs/performance.md). One torch thread unless ``--threads``.
+
+Usage: ``python experiments/bench_kernel_ab.py --base 5a77f44 [--batches 1 64 1024 4096]
+[--windows 9] [--threads 1] [--out results/bench_kernel_ab.json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--base", required=True, help="commit whose kernel is the baseline")
+    ap.add_argument("--batches", type=int, nargs="+", default=[1, 64, 1024, 4096])
+    ap.add_argument("--windows", type=int, default=9)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+
+    import torch
+    from torch.utils import cpp_extension
+
+    from uavmec import make_env
+    from uavmec.env import cpu_kernel
+
+    torch.set_num_threads(args.threads)
+    src = subprocess.run(["git", "show", f"{args.base}:uavmec/env/csrc/slot_cpu.cpp"],
+                         cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    tmp = Path(tempfile.mkdtemp()) / "slot_cpu_base.cpp"
+    tmp.write_text(src)
+    kernels = {"base": cpp_extension.load(name="uavmec_slot_cpu_base", sources=[str(tmp)],
+                                          extra_cflags=list(cpu_kernel.CFLAGS),
+                                          extra_ldflags=["-fopenmp"]),
+               "head": cpu_kernel.load_kernel()}
+    rows = []
+    for batch in args.batches:
+        env = make_env(batch_size=(batch,), seed=0, compile_slot=True)
+        cfg, gen = env.cfg, torch.Generator().manual_seed(0)
+        env.reset()
+        uav_a = torch.rand(batch, cfg.num_uavs, cfg.uav_action_dim, generator=gen) * 2 - 1
+        bs_a = torch.rand(batch, 1, cfg.bs_action_dim, generator=gen) * 2 - 1
+        for _ in range(40):
+            env.step_tensors(uav_a, bs_a)
+        steps = max(20, min(2000, 200_000 // batch))
+        times: dict[str, list[float]] = {name: [] for name in kernels}
+        for _ in range(args.windows):
+            for name, mod in kernels.items():
+                env._transition_fn._slot = mod.slot
+                env.step_tensors(uav_a, bs_a)
+                t0 = time.perf_counter()
+                for _ in range(steps):
+                    env.step_tensors(uav_a, bs_a)
+                times[name].append((time.perf_counter() - t0) / steps)
+        ratios = [b / h for b, h in zip(times["base"], times["head"])]
+        row = {"batch": batch, "steps_per_window": steps,
+               **{f"{name}_ms_per_step": 1e3 * statistics.median(t) for name, t in times.items()},
+               **{f"{name}_env_steps_per_s": batch / statistics.median(t)
+                  for name, t in times.items()},
+               "head_over_base": statistics.median(ratios), "head_over_base_per_window": ratios,
+               "loadavg": os.getloadavg()}
+        rows.append(row)
+        print(json.dumps({k: v for k, v in row.items() if k != "head_over_base_per_window"}),
+              flush=True)
+    record = {"command": "python " + shlex.join(["experiments/bench_kernel_ab.py", *sys.argv[1:]]),
+              "base": args.base, "head": subprocess.run(
+                  ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                  text=True).stdout.strip(),
+              "threads": args.threads, "machine": platform.platform(),
+              "cpu": _cpu_model(), "torch": torch.__version__,
+              "cpu_capability": torch.backends.cpu.get_cpu_capability(), "rows": rows}
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        part = args.out.with_suffix(".part")
+        part.write_text(json.dumps(record, indent=1) + "\n")
+        os.replace(part, args.out)  # atomic: a killed run leaves the old record
+
+
+def _cpu_model() -> str:
+    """``model name`` and family/model numbers from /proc/cpuinfo (the VM's CPU varies)."""
+    try:
+        info = dict(line.split(":", 1) for line in Path("/proc/cpuinfo").read_text().splitlines()
+                    if ":" in line)
+    except OSError:
+        return platform.processor()
+    info = {k.strip(): v.strip() for k, v in info.items()}
+    avx512 = "avx512f" in info.get("flags", "").split()
+    return (f"{info.get('model name', '?')} family {info.get('cpu family', '?')} model "
+            f"{info.get('model', '?')}{' avx512f' if avx512 else ''}")
+
+
+if __name__ == "__main__":
+    main()
