@@ -1,11 +1,12 @@
-"""The fast mode on the CPU: the slot as one C++ loop over blocks of 8 environments.
+"""The fast mode on the CPU: the slot as one C++ loop over blocks of 16 (or 8) environments.
 
 :class:`CpuKernelSlot` runs ``csrc/slot_cpu.cpp``, a transcription of
 :meth:`TwoHopAoIEnv._transition` (slot, observations, state, rewards, shaping, the
-truncation flag) that walks the batch in blocks of 8 environments, one per lane of a
-256-bit vector, so that each instruction does its op for 8 environments. A block's state,
-actions and intermediates (≈ 60 kB) stay in the L1/L2 caches and every output is written
-once, in the env's batch-first layout. The compiled tensor graphs
+truncation flag) that walks the batch in blocks of W environments, one per lane of a
+vector (W = 16, a 512-bit vector, on a CPU with AVX-512F; else 8, 256-bit), so that each
+instruction does its op for W environments. Lanes never mix: both widths give the same
+numbers bit for bit. A block's state, actions and intermediates (≈ 7.5 kB per env) stay
+in the L1/L2 caches and every output is written once, in the env's batch-first layout. The compiled tensor graphs
 (:mod:`uavmec.env.batch_last`) instead write and read back ≈ 77 full-batch intermediates
 per step. Measured in docs/performance.md ("The CPU kernel", "The kernel in lanes").
 
@@ -74,16 +75,25 @@ def missing_toolchain() -> str | None:
 
 
 @functools.cache
-def load_kernel() -> ModuleType:
-    """Build (first call in a machine's cache) and import the C++ slot."""
+def load_kernel(lanes: int | None = None) -> ModuleType:
+    """Build (first call in a machine's cache) and import the C++ slot.
+
+    ``lanes`` (8 or 16) builds that block width instead of the machine's default (16 with
+    AVX-512F, else 8), as a separate extension; the module's ``lanes`` attribute says
+    which width it runs. For A/B measurements and the tests that hold the widths equal.
+    """
+    if lanes not in (None, 8, 16):
+        raise ValueError(f"lanes must be 8 or 16, got {lanes!r}")
     from torch.utils import cpp_extension
 
     env_bin = _venv_bin()  # the venv's ninja, if none is on PATH
     if shutil.which("ninja") is None and shutil.which("ninja", path=env_bin) is not None:
         os.environ["PATH"] = env_bin + os.pathsep + os.environ.get("PATH", "")
+    width = [] if lanes is None else [f"-DUAVMEC_LANES={lanes}"]
     return cpp_extension.load(
-        name="uavmec_slot_cpu", sources=[str(SOURCE)],
-        extra_cflags=[*CFLAGS, *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
+        name="uavmec_slot_cpu" if lanes is None else f"uavmec_slot_cpu_lanes{lanes}",
+        sources=[str(SOURCE)],
+        extra_cflags=[*CFLAGS, *width, *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
         extra_ldflags=["-fopenmp"],
         verbose=os.environ.get("UAVMEC_KERNEL_VERBOSE") == "1")
 

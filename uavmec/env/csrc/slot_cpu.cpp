@@ -1,15 +1,16 @@
-// The fast mode's CPU slot: SPEC §3–§9 and the observations, 8 environments at a time.
+// The fast mode's CPU slot: SPEC §3–§9 and the observations, 16 (or 8) environments at a time.
 //
 // A third transcription of TwoHopAoIEnv._transition (uavmec/env/two_hop.py, the
 // reference; uavmec/env/batch_last.py is the second). It walks the batch in blocks of
-// W = 8 environments, one per lane of a 256-bit vector: every scalar of the slot is a vector
-// of 8 floats or int32s (GCC vector types), so one instruction does the op for 8
-// environments. A block's state, actions and randomness are transposed into tiles
-// [feature][lane], its ≈ 60 kB of intermediates stay in L1/L2, and each output is written
-// once, transposed back to the env's batch-first layout (the observations and state
-// streamed past the caches); the compiled tensor graphs materialise ≈ 77 full-batch
-// intermediates per step instead (docs/performance.md). Same operation order as the tensor
-// code where float32 rounding could differ; built with -ffp-contract=off so that no
+// W environments, one per lane of a vector (W = 16 with AVX-512F, a 512-bit vector, else 8,
+// 256-bit): every scalar of the slot is a vector of W floats or int32s (GCC vector types),
+// so one instruction does the op for W environments. A block's state, actions and
+// randomness are transposed into tiles [feature][lane], its intermediates (≈ 7.5 kB per
+// env) stay in L1/L2, and each output is written once, transposed back to the env's
+// batch-first layout (the observations and state streamed past the caches); the compiled
+// tensor graphs materialise ≈ 77 full-batch intermediates per step instead
+// (docs/performance.md). Same operation order as the tensor code where float32 rounding
+// could differ; built with -ffp-contract=off so that no
 // multiply-add is fused. Held equal to the eager env by tests/test_env_cpu_kernel.py.
 //
 // Python scalars reach torch's float32 ops rounded to float32; the wrapper
@@ -153,8 +154,28 @@ struct RowSum {
 // does the op for W environments, in the same order and rounding as the scalar code (lanes
 // are independent; a branch on data becomes a select, a data-dependent index a compare-select
 // loop over the few candidates). The inputs are transposed into tiles [feature][lane] and the
-// outputs back, 8 × 8 at a time.
-constexpr int64_t W = 8;
+// outputs back, in 8 × 8 blocks.
+// W = 16 (a 512-bit vector) where AVX-512F is there, else 8 (256-bit); -DUAVMEC_LANES=8
+// builds 8 lanes anyway (cpu_kernel.load_kernel(lanes=8)). Lanes never mix, so both widths
+// give the same numbers bit for bit (tests/test_env_cpu_kernel.py).
+#if !defined(UAVMEC_LANES)
+#if defined(__AVX512F__)
+#define UAVMEC_LANES 16
+#else
+#define UAVMEC_LANES 8
+#endif
+#endif
+#if UAVMEC_LANES == 16
+#if !defined(__AVX512F__)
+#error "16 lanes need AVX-512F"
+#endif
+#define UAVMEC_W16 1
+#elif UAVMEC_LANES == 8
+#define UAVMEC_W16 0
+#else
+#error "UAVMEC_LANES must be 8 or 16"
+#endif
+constexpr int64_t W = UAVMEC_LANES;
 typedef float V __attribute__((vector_size(4 * W)));
 typedef int32_t I __attribute__((vector_size(4 * W)));  // lane masks are −1 / 0
 
@@ -177,7 +198,9 @@ inline bool any(I m) {
   return r;
 }
 inline V vsqrt(V x) {  // correctly rounded, as std::sqrt
-#if defined(__AVX2__)
+#if UAVMEC_W16
+  return (V)_mm512_sqrt_ps((__m512)x);
+#elif defined(__AVX2__)
   return (V)_mm256_sqrt_ps((__m256)x);
 #else
   V r;
@@ -186,7 +209,9 @@ inline V vsqrt(V x) {  // correctly rounded, as std::sqrt
 #endif
 }
 inline V vfma(V a, V b, V c) {
-#if defined(__AVX2__) && defined(__FMA__)
+#if UAVMEC_W16
+  return (V)_mm512_fmadd_ps((__m512)a, (__m512)b, (__m512)c);
+#elif defined(__AVX2__) && defined(__FMA__)
   return (V)_mm256_fmadd_ps((__m256)a, (__m256)b, (__m256)c);
 #else
   V r;
@@ -232,20 +257,23 @@ template <typename T, typename VT>  // float and V, or int32_t and I
 inline void load_tile(const T* src, int64_t D, int64_t nv, VT* tile) {
   static_assert(sizeof(T) == 4 && sizeof(VT) == 4 * W, "32-bit lanes");
 #if defined(__AVX2__)
-  const float* rows[8];
-  for (int64_t l = 0; l < 8; ++l)
+  const float* rows[W];
+  for (int64_t l = 0; l < W; ++l)
     rows[l] = reinterpret_cast<const float*>(src + std::min(l, nv - 1) * D);
   for (int64_t d = 0; d < D; d += 8) {
     const int64_t c = std::min<int64_t>(8, D - d);
-    __m256 r[8];
-    if (c == 8) {
-      for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_loadu_ps(rows[l] + d);
-    } else {
-      const __m256i mask = first_lanes(c);
-      for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_maskload_ps(rows[l] + d, mask);
+    for (int64_t h = 0; h < W; h += 8) {  // lanes h … h + 7 (one 8 × 8 block)
+      __m256 r[8];
+      if (c == 8) {
+        for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_loadu_ps(rows[h + l] + d);
+      } else {
+        const __m256i mask = first_lanes(c);
+        for (int64_t l = 0; l < 8; ++l) r[l] = _mm256_maskload_ps(rows[h + l] + d, mask);
+      }
+      transpose8(r);
+      for (int64_t i = 0; i < c; ++i)
+        _mm256_storeu_ps(reinterpret_cast<float*>(&tile[d + i]) + h, r[i]);
     }
-    transpose8(r);
-    for (int64_t i = 0; i < c; ++i) tile[d + i] = (VT)r[i];
   }
 #else
   for (int64_t d = 0; d < D; ++d)
@@ -260,15 +288,20 @@ inline void store_tile(const VT* tile, int64_t D, int64_t nv, T* dst) {
 #if defined(__AVX2__)
   for (int64_t d = 0; d < D; d += 8) {
     const int64_t c = std::min<int64_t>(8, D - d);
-    __m256 r[8];
-    for (int64_t i = 0; i < 8; ++i) r[i] = i < c ? (__m256)tile[d + i] : _mm256_setzero_ps();
-    transpose8(r);
     float* out = reinterpret_cast<float*>(dst) + d;
-    if (c == 8) {
-      for (int64_t l = 0; l < nv; ++l) _mm256_storeu_ps(out + l * D, r[l]);
-    } else {
-      const __m256i mask = first_lanes(c);
-      for (int64_t l = 0; l < nv; ++l) _mm256_maskstore_ps(out + l * D, mask, r[l]);
+    for (int64_t h = 0; h < nv; h += 8) {  // lanes h … h + 7 (one 8 × 8 block)
+      __m256 r[8];
+      for (int64_t i = 0; i < 8; ++i)
+        r[i] = i < c ? _mm256_loadu_ps(reinterpret_cast<const float*>(&tile[d + i]) + h)
+                     : _mm256_setzero_ps();
+      transpose8(r);
+      const int64_t nl = std::min<int64_t>(8, nv - h);
+      if (c == 8) {
+        for (int64_t l = 0; l < nl; ++l) _mm256_storeu_ps(out + (h + l) * D, r[l]);
+      } else {
+        const __m256i mask = first_lanes(c);
+        for (int64_t l = 0; l < nl; ++l) _mm256_maskstore_ps(out + (h + l) * D, mask, r[l]);
+      }
     }
   }
 #else
@@ -985,4 +1018,5 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
 
 PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
   m.def("slot", &slot, "One slot of N environments (uavmec.env.cpu_kernel)");
+  m.attr("lanes") = W;  // environments per block
 }
