@@ -1,14 +1,16 @@
-"""A/B of the CPU kernel against an earlier commit's kernel, windows alternated in one process.
+"""A/B of the CPU kernel against an earlier commit's kernel, or against another lane width.
 
 Builds ``uavmec/env/csrc/slot_cpu.cpp`` as it was at ``--base`` (``git show``, so run it
-in a clone) beside the current one, and times ``env.step_tensors`` (the whole env step
+in a clone), or the current source with ``--base-lanes`` lanes (8 or 16), beside the
+current default build, and times ``env.step_tensors`` (the whole env step
 without TorchRL plumbing; actions drawn once beforehand, so the timing is the env's own)
 with each kernel in turn on the same env, ``--windows`` rounds of alternated windows at
 each B. The ratio is taken per pair of windows, so load drifting on a shared machine
 cannot fake it (docs/performance.md). One torch thread unless ``--threads``.
 
-Usage: ``python experiments/bench_kernel_ab.py --base 5a77f44 [--batches 1 64 1024 4096]
-[--windows 9] [--threads 1] [--out results/bench_kernel_ab.json]``
+Usage: ``python experiments/bench_kernel_ab.py --base 5a77f44 | --base-lanes 8
+[--batches 1 64 1024 4096] [--windows 9] [--threads 1] [--env '{"num_devices": 9}']
+[--out results/bench_kernel_ab.json]`` (``--env``: ``make_env`` keywords, JSON)
 """
 
 from __future__ import annotations
@@ -30,7 +32,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--base", required=True, help="commit whose kernel is the baseline")
+    base = ap.add_mutually_exclusive_group(required=True)
+    base.add_argument("--base", help="commit whose kernel is the baseline")
+    base.add_argument("--base-lanes", type=int, choices=(8, 16),
+                      help="the current kernel built with this many lanes is the baseline")
+    ap.add_argument("--env", type=json.loads, default={}, help="make_env keywords (JSON)")
     ap.add_argument("--batches", type=int, nargs="+", default=[1, 64, 1024, 4096])
     ap.add_argument("--windows", type=int, default=9)
     ap.add_argument("--threads", type=int, default=1)
@@ -44,17 +50,20 @@ def main() -> None:
     from uavmec.env import cpu_kernel
 
     torch.set_num_threads(args.threads)
-    src = subprocess.run(["git", "show", f"{args.base}:uavmec/env/csrc/slot_cpu.cpp"],
-                         cwd=ROOT, check=True, capture_output=True, text=True).stdout
-    tmp = Path(tempfile.mkdtemp()) / "slot_cpu_base.cpp"
-    tmp.write_text(src)
-    kernels = {"base": cpp_extension.load(name="uavmec_slot_cpu_base", sources=[str(tmp)],
-                                          extra_cflags=list(cpu_kernel.CFLAGS),
-                                          extra_ldflags=["-fopenmp"]),
-               "head": cpu_kernel.load_kernel()}
+    if args.base_lanes is not None:
+        base_kernel = cpu_kernel.load_kernel(lanes=args.base_lanes)
+    else:
+        src = subprocess.run(["git", "show", f"{args.base}:uavmec/env/csrc/slot_cpu.cpp"],
+                             cwd=ROOT, check=True, capture_output=True, text=True).stdout
+        tmp = Path(tempfile.mkdtemp()) / "slot_cpu_base.cpp"
+        tmp.write_text(src)
+        base_kernel = cpp_extension.load(name="uavmec_slot_cpu_base", sources=[str(tmp)],
+                                         extra_cflags=list(cpu_kernel.CFLAGS),
+                                         extra_ldflags=["-fopenmp"])
+    kernels = {"base": base_kernel, "head": cpu_kernel.load_kernel()}
     rows = []
     for batch in args.batches:
-        env = make_env(batch_size=(batch,), seed=0, compile_slot=True)
+        env = make_env(batch_size=(batch,), seed=0, compile_slot=True, **args.env)
         cfg, gen = env.cfg, torch.Generator().manual_seed(0)
         env.reset()
         uav_a = torch.rand(batch, cfg.num_uavs, cfg.uav_action_dim, generator=gen) * 2 - 1
@@ -82,7 +91,9 @@ def main() -> None:
         print(json.dumps({k: v for k, v in row.items() if k != "head_over_base_per_window"}),
               flush=True)
     record = {"command": "python " + shlex.join(["experiments/bench_kernel_ab.py", *sys.argv[1:]]),
-              "base": args.base, "head": subprocess.run(
+              "base": args.base or f"HEAD with {args.base_lanes} lanes",
+              "head_lanes": getattr(kernels["head"], "lanes", None), "env": args.env,
+              "head": subprocess.run(
                   ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                   text=True).stdout.strip(),
               "threads": args.threads, "machine": platform.platform(),
