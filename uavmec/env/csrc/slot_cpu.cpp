@@ -31,8 +31,9 @@
 
 // Profiling hook: built with -DUAVMEC_STOP=i (UAVMEC_KERNEL_CFLAGS, see cpu_kernel.py),
 // each block of environments stops before step i + 1 of block_envs (1: after the motion and
-// the loads, ..., 4: after the service, 5: before the observations; 0: outputs allocated,
-// nothing run),
+// the loads, ..., 4: after the service, 5: before the observations, 6: before the outputs
+// are stored, 7: before the observations and state are streamed out; 0: outputs
+// allocated, nothing run),
 // so that timing the builds splits a step's cost by stage (docs/performance.md). The
 // outputs of such a build are garbage.
 
@@ -900,6 +901,9 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
   w.rb[0] = rb;
   w.truncated[0] = next_slot >= is(static_cast<int32_t>(p.T));
 
+#if defined(UAVMEC_STOP) && UAVMEC_STOP == 6
+  return;
+#endif
   // the block's outputs, back to the batch-first layout
   store_i64(w.next_slot.data(), 1, nv, io.o_t + n0, w.tmp.data());
   store_i64(ostage, K, nv, io.o_stage + n0 * K, w.tmp.data());
@@ -924,6 +928,9 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
   store_tile(w.b3.data(), M, nv, io.b3 + n0 * M);
   store_tile(au, K, nv, io.aoi_uav + n0 * K);
   store_tile(ab, K, nv, io.aoi_bs + n0 * K);
+#if defined(UAVMEC_STOP) && UAVMEC_STOP == 7
+  return;
+#endif
   stream_tile(w.uobs.data(), M * OU, nv, io.uav_obs + n0 * M * OU, w.rows.data());
   stream_tile(bo, OB, nv, io.bs_obs + n0 * OB, w.rows.data());
   stream_tile(st, S, nv, io.state + n0 * S, w.rows.data());
