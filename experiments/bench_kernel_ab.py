@@ -9,7 +9,7 @@ each B. The ratio is taken per pair of windows, so load drifting on a shared mac
 cannot fake it (docs/performance.md). One torch thread unless ``--threads``.
 
 Usage: ``python experiments/bench_kernel_ab.py --base 5a77f44 | --base-lanes 8
-[--batches 1 64 1024 4096] [--windows 9] [--threads 1] [--env '{"num_devices": 9}']
+[--batches 1 64 1024 4096] [--windows 9] [--threads 1] [--env '{"num_devices": 9}'] [--lanes 8]
 [--out results/bench_kernel_ab.json]`` (``--env``: ``make_env`` keywords, JSON)
 """
 
@@ -37,6 +37,8 @@ def main() -> None:
     base.add_argument("--base-lanes", type=int, choices=(8, 16),
                       help="the current kernel built with this many lanes is the baseline")
     ap.add_argument("--env", type=json.loads, default={}, help="make_env keywords (JSON)")
+    ap.add_argument("--lanes", type=int, choices=(8, 16), default=None,
+                    help="build both kernels with this many lanes (default: the machine's)")
     ap.add_argument("--batches", type=int, nargs="+", default=[1, 64, 1024, 4096])
     ap.add_argument("--windows", type=int, default=9)
     ap.add_argument("--threads", type=int, default=1)
@@ -57,10 +59,12 @@ def main() -> None:
                              cwd=ROOT, check=True, capture_output=True, text=True).stdout
         tmp = Path(tempfile.mkdtemp()) / "slot_cpu_base.cpp"
         tmp.write_text(src)
-        base_kernel = cpp_extension.load(name="uavmec_slot_cpu_base", sources=[str(tmp)],
-                                         extra_cflags=list(cpu_kernel.CFLAGS),
+        width = [] if args.lanes is None else [f"-DUAVMEC_LANES={args.lanes}"]
+        base_kernel = cpp_extension.load(name=f"uavmec_slot_cpu_base{args.lanes or ''}",
+                                         sources=[str(tmp)],
+                                         extra_cflags=[*cpu_kernel.CFLAGS, *width],
                                          extra_ldflags=["-fopenmp"])
-    kernels = {"base": base_kernel, "head": cpu_kernel.load_kernel()}
+    kernels = {"base": base_kernel, "head": cpu_kernel.load_kernel(lanes=args.lanes)}
     rows = []
     for batch in args.batches:
         env = make_env(batch_size=(batch,), seed=0, compile_slot=True, **args.env)

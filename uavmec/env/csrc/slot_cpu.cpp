@@ -311,21 +311,32 @@ inline void store_tile(const VT* tile, int64_t D, int64_t nv, T* dst) {
 #endif
 }
 
-// store_tile through an L1 buffer (buf, W · D floats), then to dst with non-temporal stores:
-// the rows of a block's environments are one contiguous range of dst, and streaming it past
-// the caches saves reading the destination lines in first (for the observations and state,
-// ≈ 4 kB per environment, written once and read back by the next step, not by this one)
-inline void stream_tile(const V* tile, int64_t D, int64_t nv, float* dst, float* buf) {
-  store_tile(tile, D, nv, buf);
-  const int64_t n = nv * D;
+// Copies bytes from src to dst with non-temporal stores where dst is 32-byte aligned (the
+// rest plainly): the output rows of a block's environments are one contiguous range of
+// each output, written once and read back only by the next step, so streaming them past
+// the caches saves reading the destination lines in first. With 16 lanes a full block's
+// rows are whole cache lines (16 envs × a multiple of 4 bytes).
+inline void stream_copy(void* dst, const void* src, int64_t bytes) {
+  char* d = static_cast<char*>(dst);
+  const char* s = static_cast<const char*>(src);
 #if defined(__AVX2__)
   int64_t i = 0;
-  for (; i < n && (reinterpret_cast<uintptr_t>(dst + i) & 31) != 0; ++i) dst[i] = buf[i];
-  for (; i + 8 <= n; i += 8) _mm256_stream_ps(dst + i, _mm256_loadu_ps(buf + i));
-  for (; i < n; ++i) dst[i] = buf[i];
+  const int64_t head = std::min<int64_t>(bytes, (32 - (reinterpret_cast<uintptr_t>(d) & 31)) & 31);
+  std::copy(s, s + head, d);
+  for (i = head; i + 32 <= bytes; i += 32)
+    _mm256_stream_si256(reinterpret_cast<__m256i*>(d + i),
+                        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + i)));
+  std::copy(s + i, s + bytes, d + i);
 #else
-  std::copy(buf, buf + n, dst);
+  std::copy(s, s + bytes, d);
 #endif
+}
+
+// store_tile through an L1 buffer (buf, W · D 32-bit numbers), then streamed to dst
+template <typename T, typename VT>
+inline void stream_tile(const VT* tile, int64_t D, int64_t nv, T* dst, float* buf) {
+  store_tile(tile, D, nv, reinterpret_cast<T*>(buf));
+  stream_copy(dst, buf, nv * D * static_cast<int64_t>(sizeof(T)));
 }
 
 // Asks for the cache lines of [p, p + bytes): the next block's inputs are fetched while this
@@ -348,6 +359,14 @@ inline void load_mask(const bool* src, int64_t D, int64_t nv, I* tile, int32_t* 
 inline void store_i64(const I* tile, int64_t D, int64_t nv, int64_t* dst, int32_t* tmp) {
   store_tile(tile, D, nv, tmp);
   for (int64_t i = 0; i < nv * D; ++i) dst[i] = tmp[i];
+}
+// store_i64, widened into buf (nv · D int64s) and streamed to dst
+inline void stream_i64(const I* tile, int64_t D, int64_t nv, int64_t* dst, int32_t* tmp,
+                       float* buf) {
+  int64_t* wide = reinterpret_cast<int64_t*>(buf);
+  store_tile(tile, D, nv, tmp);
+  for (int64_t i = 0; i < nv * D; ++i) wide[i] = tmp[i];
+  stream_copy(dst, wide, nv * D * static_cast<int64_t>(sizeof(int64_t)));
 }
 inline void store_mask(const I* tile, int64_t D, int64_t nv, bool* dst, int32_t* tmp) {
   store_tile(tile, D, nv, tmp);
@@ -905,37 +924,37 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
   return;
 #endif
   // the block's outputs, back to the batch-first layout
-  store_i64(w.next_slot.data(), 1, nv, io.o_t + n0, w.tmp.data());
-  store_i64(ostage, K, nv, io.o_stage + n0 * K, w.tmp.data());
-  store_tile(rem, K, nv, io.o_remaining + n0 * K);
-  store_tile(ew, K, nv, io.o_entry_work + n0 * K);
-  store_i64(w.oentry.data(), K, nv, io.o_entry_slot + n0 * K, w.tmp.data());
-  store_i64(oowner, K, nv, io.o_owner + n0 * K, w.tmp.data());
-  store_tile(odata, K, nv, io.o_data_bits + n0 * K);
-  store_tile(w.ocyc.data(), K, nv, io.o_cycles + n0 * K);
-  store_i64(w.ogen.data(), K, nv, io.o_gen_slot + n0 * K, w.tmp.data());
-  store_i64(w.oup.data(), K, nv, io.o_upload_gen + n0 * K, w.tmp.data());
-  store_i64(w.odel.data(), K, nv, io.o_deliver_gen + n0 * K, w.tmp.data());
-  store_tile(gain2, ML, nv, io.o_gain2 + n0 * ML);
-  store_tile(interf, ML, nv, io.o_interf + n0 * ML);
+  stream_i64(w.next_slot.data(), 1, nv, io.o_t + n0, w.tmp.data(), w.rows.data());
+  stream_i64(ostage, K, nv, io.o_stage + n0 * K, w.tmp.data(), w.rows.data());
+  stream_tile(rem, K, nv, io.o_remaining + n0 * K, w.rows.data());
+  stream_tile(ew, K, nv, io.o_entry_work + n0 * K, w.rows.data());
+  stream_i64(w.oentry.data(), K, nv, io.o_entry_slot + n0 * K, w.tmp.data(), w.rows.data());
+  stream_i64(oowner, K, nv, io.o_owner + n0 * K, w.tmp.data(), w.rows.data());
+  stream_tile(odata, K, nv, io.o_data_bits + n0 * K, w.rows.data());
+  stream_tile(w.ocyc.data(), K, nv, io.o_cycles + n0 * K, w.rows.data());
+  stream_i64(w.ogen.data(), K, nv, io.o_gen_slot + n0 * K, w.tmp.data(), w.rows.data());
+  stream_i64(w.oup.data(), K, nv, io.o_upload_gen + n0 * K, w.tmp.data(), w.rows.data());
+  stream_i64(w.odel.data(), K, nv, io.o_deliver_gen + n0 * K, w.tmp.data(), w.rows.data());
+  stream_tile(gain2, ML, nv, io.o_gain2 + n0 * ML, w.rows.data());
+  stream_tile(interf, ML, nv, io.o_interf + n0 * ML, w.rows.data());
   store_mask(dlv, K, nv, io.delivered + n0 * K, w.tmp.data());
-  store_i64(hop1, K, nv, io.hop1_uav + n0 * K, w.tmp.data());
+  stream_i64(hop1, K, nv, io.hop1_uav + n0 * K, w.tmp.data(), w.rows.data());
   store_mask(alloc, ML, nv, io.hop2_alloc + n0 * ML, w.tmp.data());
-  store_tile(power2, ML, nv, io.hop2_power + n0 * ML);
-  store_tile(bits2, M, nv, io.hop2_bits + n0 * M);
-  store_tile(w.b1.data(), M, nv, io.b1 + n0 * M);
-  store_tile(w.b2.data(), M, nv, io.b2 + n0 * M);
-  store_tile(w.b3.data(), M, nv, io.b3 + n0 * M);
-  store_tile(au, K, nv, io.aoi_uav + n0 * K);
-  store_tile(ab, K, nv, io.aoi_bs + n0 * K);
+  stream_tile(power2, ML, nv, io.hop2_power + n0 * ML, w.rows.data());
+  stream_tile(bits2, M, nv, io.hop2_bits + n0 * M, w.rows.data());
+  stream_tile(w.b1.data(), M, nv, io.b1 + n0 * M, w.rows.data());
+  stream_tile(w.b2.data(), M, nv, io.b2 + n0 * M, w.rows.data());
+  stream_tile(w.b3.data(), M, nv, io.b3 + n0 * M, w.rows.data());
+  stream_tile(au, K, nv, io.aoi_uav + n0 * K, w.rows.data());
+  stream_tile(ab, K, nv, io.aoi_bs + n0 * K, w.rows.data());
 #if defined(UAVMEC_STOP) && UAVMEC_STOP == 7
   return;
 #endif
   stream_tile(w.uobs.data(), M * OU, nv, io.uav_obs + n0 * M * OU, w.rows.data());
   stream_tile(bo, OB, nv, io.bs_obs + n0 * OB, w.rows.data());
   stream_tile(st, S, nv, io.state + n0 * S, w.rows.data());
-  store_tile(ru, M, nv, io.r_uav + n0 * M);
-  store_tile(w.rb.data(), 1, nv, io.r_bs + n0);
+  stream_tile(ru, M, nv, io.r_uav + n0 * M, w.rows.data());
+  stream_tile(w.rb.data(), 1, nv, io.r_bs + n0, w.rows.data());
   store_mask(w.truncated.data(), 1, nv, io.truncated + n0, w.tmp.data());
 }
 
