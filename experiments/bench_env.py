@@ -17,7 +17,8 @@ are its own):
   the CPU) and the compiled graph (``compile_slot="inductor"``), alternated likewise.
 
 The batched modes step the default scenario (K=15, M=5) with uniform random actions
-drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
+(``uniform_(-1, 1)``, one pass per action tensor; until 2026-12-21 ``rand() * 2 - 1``, two
+more passes) drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
 included); the facade modes call ``step`` with numpy actions and ``reset`` when an
 episode is truncated. Warm-up runs past the first reset (``episode_slots + 5``
 steps; compilation happens there), then ``--repeats`` windows of ``--seconds``
@@ -120,11 +121,11 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
     gen = torch.Generator(device=device).manual_seed(0)
     td = env.reset()
 
-    def act(td):
-        td.set(("uav", "action"), torch.rand(batch, cfg.num_uavs, cfg.uav_action_dim,
-                                             generator=gen, device=device) * 2 - 1)
-        td.set(("bs", "action"), torch.rand(batch, 1, cfg.bs_action_dim, generator=gen,
-                                            device=device) * 2 - 1)
+    def act(td):  # uniform in [-1, 1), one pass per action tensor (not rand() * 2 - 1: three)
+        td.set(("uav", "action"), torch.empty(batch, cfg.num_uavs, cfg.uav_action_dim,
+                                              device=device).uniform_(-1.0, 1.0, generator=gen))
+        td.set(("bs", "action"), torch.empty(batch, 1, cfg.bs_action_dim,
+                                             device=device).uniform_(-1.0, 1.0, generator=gen))
         return td
 
     sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
