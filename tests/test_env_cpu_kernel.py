@@ -96,12 +96,59 @@ def test_cpu_kernel_low_precision_observations(obs_dtype):
     _rollout({}, steps=30, obs_dtype=obs_dtype, make_slot=kernel_slot)
 
 
+@pytest.mark.parametrize("obs_dtype", [torch.float16, torch.bfloat16])
+def test_cpu_kernel_rounds_low_precision_like_torch(obs_dtype):
+    """The kernel rounds the observations to float16 / bfloat16 itself: bit for bit as
+    torch's ``.to`` on random floats of every magnitude, ties, subnormals, overflow, ±0,
+    ±inf and NaN (the vector path and the scalar tail: 1,003 numbers)."""
+    gen = torch.Generator().manual_seed(0)
+    x = torch.randn(1000, generator=gen) * torch.exp2(torch.randint(-30, 30, (1000,), generator=gen))
+    half_ties = torch.tensor([1 + 2.0**-11, 1 + 3 * 2.0**-11, 2.0**-24, 2.0**-25, 6.0e-8])
+    bf16_ties = torch.tensor([1 + 2.0**-8, 1 + 3 * 2.0**-8, 3.0e38, 1e-39])
+    special = torch.tensor([0.0, -0.0, 65504.0, 65520.0, 70000.0, float("inf"), float("-inf"),
+                            float("nan"), -float("nan")])
+    x = torch.cat([x, half_ties, bf16_ties, special])[:1003].contiguous()
+    code = 1 if obs_dtype == torch.float16 else 2
+    got = load_kernel().round_obs(x, code)
+    want = x.to(obs_dtype)
+    assert got.dtype == obs_dtype
+    nan = torch.isnan(want)
+    assert torch.equal(torch.isnan(got), nan)
+    assert torch.equal(got[~nan].view(torch.int16), want[~nan].view(torch.int16))
+
+
+@pytest.mark.parametrize("obs_dtype", [torch.float16, torch.bfloat16])
+def test_cpu_kernel_writes_low_precision_observations(obs_dtype):
+    """With ``obs_dtype`` the kernel writes the observations and the state in it: the bits
+    of the float32 kernel's outputs cast by torch, over 20 slots of a crowded scenario at
+    B = 37 (full blocks and a partial one); the other outputs unchanged."""
+    env = make_env(batch_size=(37,), seed=2, **SCENARIOS["crowded"])
+    gen = torch.Generator().manual_seed(2)
+    env.reset()
+    f32 = kernel_slot(env)
+    low = CpuKernelSlot(env.cfg, bs_xy=env._bs_xy, obs_dtype=obs_dtype)
+    for step in range(20):
+        ua, ba = _actions(env, gen)
+        s, rnd = env.state, env.draw_slot_randomness()
+        state, _, flat = f32(s, ua, ba, rnd)
+        _, _, flat_low = low(s, ua, ba, rnd)
+        for key, v in flat.items():
+            if key in ("uav.observation", "bs.observation", "state"):
+                assert flat_low[key].dtype == obs_dtype
+                assert torch.equal(flat_low[key].view(torch.int16),
+                                   v.to(obs_dtype).view(torch.int16)), (step, key)
+            else:
+                assert torch.equal(flat_low[key], v), (step, key)
+        env._state = state
+
+
 def test_kernel_params_round_like_torch_scalars():
     """The constants reach the kernel as Python computes them (it rounds each to float32,
     as torch rounds a scalar operand): spot-check the compound ones against SPEC."""
     env = make_env(seed=0, offload_ratio=0.3, output_ratio=0.2, task_data_kb=[10, 40])
     ints, floats = kernel_params(env.cfg, env._bs_xy)
-    assert ints[:6] == [5, 15, 3, 4, 2, 100]
+    assert ints[:6] == [5, 15, 3, 4, 2, 100] and ints[10] == 0  # float32 observations
+    assert kernel_params(env.cfg, env._bs_xy, torch.bfloat16)[0][10] == 2
     assert floats[4] == 50.0**2 and floats[12] == (50.0 - 25.0) ** 2
     assert floats[18] == pytest.approx(0.7) and floats[19] == pytest.approx(0.06)
     assert floats[21] == 10 * 8192 and floats[22] == 30 * 8192

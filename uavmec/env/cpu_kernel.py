@@ -98,8 +98,17 @@ def load_kernel(lanes: int | None = None) -> ModuleType:
         verbose=os.environ.get("UAVMEC_KERNEL_VERBOSE") == "1")
 
 
-def kernel_params(cfg: EnvConfig, bs_xy: tuple[float, float]) -> tuple[list[int], list[float]]:
+OBS_CODES = {torch.float32: 0, torch.float16: 1, torch.bfloat16: 2}
+"""The kernel's code for each observation dtype (it writes the observations in it)."""
+
+
+def kernel_params(cfg: EnvConfig, bs_xy: tuple[float, float],
+                  obs_dtype: torch.dtype = torch.float32) -> tuple[list[int], list[float]]:
     """The scenario as the kernel's integer and float parameter lists.
+
+    ``obs_dtype`` (float32, float16 or bfloat16) is the dtype the kernel writes the UAV
+    and BS observations and the state in: computed in float32 and rounded once, as the
+    eager env rounds them.
 
     Every float is the double the tensor code hands to torch as a Python scalar
     (products of constants included, computed in Python's order), rounded to float32
@@ -108,7 +117,7 @@ def kernel_params(cfg: EnvConfig, bs_xy: tuple[float, float]) -> tuple[list[int]
     c = cfg
     ints = [c.num_uavs, c.num_devices, c.hop2_subcarriers, c.hop1_subcarriers, c.noma_users,
             c.episode_slots, int(c.fading), int(c.uav_compute), int(c.uav_reward == "voronoi"),
-            int(c.shaping != "none")]
+            int(c.shaping != "none"), OBS_CODES[obs_dtype]]
     (d_lo, d_hi), (c_lo, c_hi) = c.task_data_kb, c.task_cycles
     lam, mu = c.offload_ratio, c.output_ratio
     floats = [c.max_step_m, c.area_m, c.min_separation_m, c.coverage_radius_m,
@@ -129,14 +138,14 @@ class CpuKernelSlot:
     Call with the batch-first state, actions and slot randomness (float32, on the CPU);
     returns the batch-first ``(state, info, flat)`` of ``_transition``, the same keys
     in the same order. Observations are computed in float32 and rounded once to
-    ``obs_dtype`` (as the eager env does).
+    ``obs_dtype`` (as the eager env does), by the kernel as it writes them.
     """
 
     def __init__(self, cfg: EnvConfig, *, bs_xy: tuple[float, float],
                  obs_dtype: torch.dtype) -> None:
         self.cfg = cfg
         self.obs_dtype = obs_dtype
-        self._ints, self._floats = kernel_params(cfg, bs_xy)
+        self._ints, self._floats = kernel_params(cfg, bs_xy, obs_dtype)
         self._slot = None  # built or loaded on the first call, like a compiled graph
 
     def __call__(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
@@ -159,9 +168,6 @@ class CpuKernelSlot:
         state = EnvState(**dict(zip(NEW_STATE_FIELDS, out[:15])), dev_xy=s.dev_xy)
         info = dict(zip(INFO_KEYS, out[15:24]))
         aoi_uav, aoi_bs, uav_obs, bs_obs, global_state, r_uav, r_bs, truncated = out[24:]
-        if self.obs_dtype != torch.float32:
-            uav_obs, bs_obs, global_state = (x.to(self.obs_dtype)
-                                             for x in (uav_obs, bs_obs, global_state))
         result = {f"info.{key}": v for key, v in info.items()}
         result.update({"info.aoi_uav": aoi_uav, "info.aoi_bs": aoi_bs,
                        "info.uav_pos": state.uav_xy, "info.dev_pos": s.dev_xy,
@@ -172,5 +178,6 @@ class CpuKernelSlot:
         return state, info, result
 
 
-__all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "kernel_params",
+__all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "OBS_CODES",
+           "kernel_params",
            "load_kernel", "missing_toolchain"]

@@ -26,6 +26,7 @@
 #endif
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -46,6 +47,7 @@ constexpr int64_t STAGE_UPLOAD = 0, STAGE_UAV_COMPUTE = 1, STAGE_FORWARD = 2,
 struct Params {
   int64_t M, K, L, F, noma_users, T;
   bool fading, uav_compute, voronoi, shaping;
+  int64_t obs_code;  // the observations' dtype: 0 float32, 1 float16, 2 bfloat16
   float max_step, area, min_sep, coverage, alt2, beta0, dev_power, noise, hop1_bw, slot;
   float bs_x, bs_y, dz2, uav_power, hop2_bw, uav_cpu, bs_cpu, finish_tol;
   float one_minus_lam, mu_lam, lam, data_lo, data_span, cyc_lo, cyc_span;
@@ -53,9 +55,11 @@ struct Params {
   float neg_reward_scale, penalty, neg_shaping_scale, shaping_gamma, tiny_len, tiny_sum;
 
   Params(const std::vector<int64_t>& i, const std::vector<double>& f) {
-    TORCH_CHECK(i.size() == 10 && f.size() == 37, "uavmec slot kernel: bad parameter count");
+    TORCH_CHECK(i.size() == 11 && f.size() == 37, "uavmec slot kernel: bad parameter count");
     M = i[0]; K = i[1]; L = i[2]; F = i[3]; noma_users = i[4]; T = i[5];
     fading = i[6] != 0; uav_compute = i[7] != 0; voronoi = i[8] != 0; shaping = i[9] != 0;
+    obs_code = i[10];
+    TORCH_CHECK(obs_code >= 0 && obs_code <= 2, "uavmec slot kernel: obs dtype code 0, 1 or 2");
     float* dst[] = {&max_step, &area, &min_sep, &coverage, &alt2, &beta0, &dev_power, &noise,
                     &hop1_bw, &slot, &bs_x, &bs_y, &dz2, &uav_power, &hop2_bw, &uav_cpu,
                     &bs_cpu, &finish_tol, &one_minus_lam, &mu_lam, &lam, &data_lo,
@@ -373,6 +377,44 @@ inline void store_mask(const I* tile, int64_t D, int64_t nv, bool* dst, int32_t*
   for (int64_t i = 0; i < nv * D; ++i) dst[i] = tmp[i] != 0;
 }
 
+// float32 → float16 bits, rounded to nearest even as torch's .to(torch.float16) rounds
+// (F16C's vcvtps2ph in its vectorised copy, c10::Half in its scalar tail: the same IEEE
+// rounding); n floats
+inline void to_half(const float* in, uint16_t* out, int64_t n) {
+  int64_t i = 0;
+#if defined(__AVX512F__)
+  for (; i + 16 <= n; i += 16)
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + i),
+                        _mm512_cvtps_ph(_mm512_loadu_ps(in + i),
+                                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+#elif defined(__F16C__)
+  for (; i + 8 <= n; i += 8)
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i),
+                     _mm256_cvtps_ph(_mm256_loadu_ps(in + i), _MM_FROUND_TO_NEAREST_INT));
+#endif
+  for (; i < n; ++i) out[i] = c10::Half(in[i]).x;
+}
+
+// float32 → bfloat16 bits as c10::BFloat16 rounds (round_to_nearest_even: NaN → 0x7FC0,
+// else the upper half of bits + 0x7FFF + its lowest bit); n floats
+inline void to_bfloat16(const float* in, uint16_t* out, int64_t n) {
+  typedef uint32_t U __attribute__((vector_size(4 * W)));
+  typedef uint16_t H __attribute__((vector_size(2 * W)));
+  int64_t i = 0;
+  for (; i + W <= n; i += W) {
+    V x;
+    std::memcpy(&x, in + i, sizeof(V));
+    U u;
+    std::memcpy(&u, &x, sizeof(U));
+    const U r = (u + (((u >> 16) & 1u) + 0x7FFFu)) >> 16;
+    const U nan = (U)(x != x);  // all ones where NaN
+    const U b = (nan & 0x7FC0u) | (~nan & r);
+    const H h = __builtin_convertvector(b, H);  // the low 16 bits of each lane
+    std::memcpy(out + i, &h, sizeof(H));
+  }
+  for (; i < n; ++i) out[i] = c10::BFloat16(in[i]).x;
+}
+
 // Per-thread tiles of one block of W environments, [feature][lane].
 struct Lanes {
   // inputs (as in the state, actions and randomness; the new positions from pass 1)
@@ -387,6 +429,7 @@ struct Lanes {
       key_order, ostage, oowner, oentry, ogen, oup, odel, dlv, next_slot, truncated;
   std::vector<int32_t> tmp;  // int32 rows of the int64 and bool entries
   std::vector<float> rows;   // the rows of the observations of W environments
+  std::vector<uint16_t> half_rows;  // the same rounded to float16 / bfloat16
   int64_t sum_len;
   explicit Lanes(const Params& p) {
     const int64_t M = p.M, K = p.K, L = p.L, A = 2 + K + 1 + L + 1, ML = M * L;
@@ -415,6 +458,7 @@ struct Lanes {
     eligible.resize(M * K); alloc.resize(ML);
     tmp.resize(W * std::max({K, M, ML}));
     rows.resize(W * std::max({M * OU, OB, S}));
+    if (p.obs_code != 0) half_rows.resize(rows.size());
   }
 };
 
@@ -432,8 +476,8 @@ struct Io {
   // info and flat out
   bool *delivered, *collisions, *hop2_alloc, *truncated;
   int64_t* hop1_uav;
-  float *hop2_power, *hop2_bits, *b1, *b2, *b3, *aoi_uav, *aoi_bs, *uav_obs, *bs_obs, *state,
-      *r_uav, *r_bs;
+  float *hop2_power, *hop2_bits, *b1, *b2, *b3, *aoi_uav, *aoi_bs, *r_uav, *r_bs;
+  void *uav_obs, *bs_obs, *state;  // float32, or float16 / bfloat16 bits (Params::obs_code)
   // the UAV–BS distances [N, M]: squared by move_uavs (pass 1), square-rooted by torch
   // between the two passes (eager's torch.sqrt, see slot()), read by pass 2
   float* hop2_dist;
@@ -489,6 +533,23 @@ void move_uavs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w) 
   store_tile(vel, 2 * M, nv, io.o_uav_vel + n0 * 2 * M);
   store_mask(blocked, M, nv, io.collisions + n0 * M, w.tmp.data());
   store_tile(d2, M, nv, io.hop2_dist + n0 * M);
+}
+
+// An observation tile of D features (the UAVs', the BS's or the state) to rows n0 … of dst,
+// streamed: float32 as computed, or rounded once to float16 / bfloat16 (obs_dtype; the eager
+// env computes float32 and casts, so the bits are the same)
+inline void stream_obs(const V* tile, int64_t D, int64_t nv, void* dst, int64_t n0,
+                       int64_t code, Lanes& w) {
+  if (code == 0) {
+    stream_tile(tile, D, nv, static_cast<float*>(dst) + n0 * D, w.rows.data());
+    return;
+  }
+  store_tile(tile, D, nv, w.rows.data());
+  uint16_t* half = w.half_rows.data();
+  if (code == 1) to_half(w.rows.data(), half, nv * D);
+  else to_bfloat16(w.rows.data(), half, nv * D);
+  stream_copy(static_cast<uint16_t*>(dst) + n0 * D, half,
+              nv * D * static_cast<int64_t>(sizeof(uint16_t)));
 }
 
 // Pass 2 of the slot, the rest of it after move_uavs, for the nv ≤ W environments n0 … n0 + nv − 1
@@ -950,9 +1011,9 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
 #if defined(UAVMEC_STOP) && UAVMEC_STOP == 7
   return;
 #endif
-  stream_tile(w.uobs.data(), M * OU, nv, io.uav_obs + n0 * M * OU, w.rows.data());
-  stream_tile(bo, OB, nv, io.bs_obs + n0 * OB, w.rows.data());
-  stream_tile(st, S, nv, io.state + n0 * S, w.rows.data());
+  stream_obs(w.uobs.data(), M * OU, nv, io.uav_obs, n0, p.obs_code, w);
+  stream_obs(bo, OB, nv, io.bs_obs, n0, p.obs_code, w);
+  stream_obs(st, S, nv, io.state, n0, p.obs_code, w);
   stream_tile(ru, M, nv, io.r_uav + n0 * M, w.rows.data());
   stream_tile(w.rb.data(), 1, nv, io.r_bs + n0, w.rows.data());
   store_mask(w.truncated.data(), 1, nv, io.truncated + n0, w.tmp.data());
@@ -977,6 +1038,9 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
                 "uavmec slot kernel: contiguous float32 [N, ...] actions and randomness");
   const auto f32 = s[1].options(), i64 = s[0].options();
   const auto b8 = s[1].options().dtype(at::kBool);
+  const auto obs = s[1].options().dtype(p.obs_code == 0   ? at::kFloat
+                                        : p.obs_code == 1 ? at::kHalf
+                                                          : at::kBFloat16);
   const int64_t OU = 8 * K + 2 * M + 5, OB = K + 2 * M * L + 3 * M + 1;
   const int64_t S = K * (9 + M) + 7 * M + 2 * M * L + 1;
   auto e = [](std::initializer_list<int64_t> shape, const at::TensorOptions& o) {
@@ -990,7 +1054,7 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
       e({N, K}, b8), e({N, M}, b8), e({N, K}, i64), e({N, M, L}, b8),       // delivered .. alloc
       e({N, M, L}, f32), e({N, M}, f32), e({N, M}, f32), e({N, M}, f32),    // power .. b2
       e({N, M}, f32), e({N, K}, f32), e({N, K}, f32),                       // b3, aoi_uav, aoi_bs
-      e({N, M, OU}, f32), e({N, 1, OB}, f32), e({N, S}, f32),               // observations
+      e({N, M, OU}, obs), e({N, 1, OB}, obs), e({N, S}, obs),               // observations
       e({N, M, 1}, f32), e({N, 1, 1}, f32), e({N, 1}, b8)};                 // rewards, truncated
   Io io;
   io.t = s[0].data_ptr<int64_t>(); io.uav_xy = s[1].data_ptr<float>();
@@ -1015,8 +1079,8 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   io.hop2_power = out[19].data_ptr<float>(); io.hop2_bits = out[20].data_ptr<float>();
   io.b1 = out[21].data_ptr<float>(); io.b2 = out[22].data_ptr<float>();
   io.b3 = out[23].data_ptr<float>(); io.aoi_uav = out[24].data_ptr<float>();
-  io.aoi_bs = out[25].data_ptr<float>(); io.uav_obs = out[26].data_ptr<float>();
-  io.bs_obs = out[27].data_ptr<float>(); io.state = out[28].data_ptr<float>();
+  io.aoi_bs = out[25].data_ptr<float>(); io.uav_obs = out[26].data_ptr();
+  io.bs_obs = out[27].data_ptr(); io.state = out[28].data_ptr();
   io.r_uav = out[29].data_ptr<float>(); io.r_bs = out[30].data_ptr<float>();
   io.truncated = out[31].data_ptr<bool>();
   torch::Tensor hop2_dist = e({N, M}, f32);
@@ -1042,7 +1106,20 @@ std::vector<torch::Tensor> slot(const std::vector<torch::Tensor>& s, const torch
   return out;
 }
 
+// The kernel's float32 → float16 / bfloat16 rounding of the observations, on any contiguous
+// float32 tensor (for the tests, which hold it to torch's .to on ties, subnormals, inf, NaN)
+torch::Tensor round_obs(const torch::Tensor& x, int64_t code) {
+  TORCH_CHECK(x.is_contiguous() && x.scalar_type() == at::kFloat && (code == 1 || code == 2),
+              "round_obs: contiguous float32 and code 1 (float16) or 2 (bfloat16)");
+  auto out = torch::empty(x.sizes(), x.options().dtype(code == 1 ? at::kHalf : at::kBFloat16));
+  auto* dst = reinterpret_cast<uint16_t*>(out.data_ptr());
+  if (code == 1) to_half(x.data_ptr<float>(), dst, x.numel());
+  else to_bfloat16(x.data_ptr<float>(), dst, x.numel());
+  return out;
+}
+
 PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
+  m.def("round_obs", &round_obs, "float32 to float16 (1) / bfloat16 (2), as the kernel rounds");
   m.def("slot", &slot, "One slot of N environments (uavmec.env.cpu_kernel)");
   m.attr("lanes") = W;  // environments per block
 }
