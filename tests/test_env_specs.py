@@ -18,6 +18,32 @@ def test_check_env_specs(batch, variant):
     check_env_specs(env, seed=None)
 
 
+@pytest.mark.parametrize("batch", [(), (4,)])
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_fast_mode_output_needs_no_torchrl_processing(batch, variant):
+    """The fast mode skips ``EnvBase._step_proc_data`` (reward reshapes, done completion):
+    its step output must already be what that processing would return. Keys, shapes,
+    dtypes and values equal TorchRL's processed copy, and the fast env passes
+    ``check_env_specs``."""
+    from torchrl.envs import EnvBase
+
+    env = make_env(batch_size=batch, seed=0, num_devices=6, num_uavs=3, compile_slot=True,
+                   **VARIANTS[variant])
+    check_env_specs(env, seed=None)
+    td = env.reset()
+    for _ in range(3):
+        td = env.rand_action(td)
+        out = env._step(td)
+        processed = EnvBase._step_proc_data(env, out.clone())
+        assert env._step_proc_data(out) is out
+        assert set(processed.keys(True, True)) == set(out.keys(True, True))
+        for key in processed.keys(True, True):
+            want, got = processed.get(key), out.get(key)
+            assert got.shape == want.shape and got.dtype == want.dtype, key
+            assert torch.equal(got, want), key
+        td = env.step_mdp(env.step(td))
+
+
 def test_shapes_and_dtypes_of_every_key():
     env = make_env(batch_size=(2,), seed=0)
     m, k, l_ = 5, 15, 3

@@ -337,6 +337,20 @@ class TwoHopAoIEnv(EnvBase):
         self._write_done(out, torch.zeros_like(truncated), truncated)
         return out
 
+    def _step_proc_data(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        """TorchRL's per-step post-processing, skipped in the fast mode.
+
+        ``EnvBase.step`` reshapes each reward to its spec's shape and completes missing
+        done entries; the fast mode's output (:meth:`_to_tensordict_unchecked`) already
+        holds every reward and done entry in its spec's shape, so that is a no-op that
+        cost ≈ 0.08 ms per step (≈ 1/6 of a fast step at B = 1 and 64; docs/performance.md).
+        ``tests/test_env_specs.py`` holds the output equal to TorchRL's processed one. With
+        ``run_type_checks`` on, TorchRL's processing runs.
+        """
+        if self._compiled and not self.run_type_checks:
+            return next_tensordict
+        return super()._step_proc_data(next_tensordict)
+
     def step_tensors(self, uav_action: Tensor, bs_action: Tensor) -> dict[str, Tensor]:
         """One slot without TensorDict plumbing: the lean path of :meth:`step`.
 
