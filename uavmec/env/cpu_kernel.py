@@ -155,6 +155,8 @@ class CpuKernelSlot:
         n = s.t.numel()
 
         def flat(x: Tensor, dims: int) -> Tensor:
+            if x.dim() == dims + 1 and x.is_contiguous():  # [n, ...] already (a batch (n,))
+                return x
             return x.reshape(n, *x.shape[x.dim() - dims:]).contiguous()
 
         fields = [flat(getattr(s, name), dims) for name, dims in STATE_FEATURE_DIMS.items()]
