@@ -6,9 +6,9 @@ truncation flag) that walks the batch in blocks of W environments, one per lane 
 vector (W = 16, a 512-bit vector, on a CPU with AVX-512F; else 8, 256-bit), so that each
 instruction does its op for W environments. Lanes never mix: both widths give the same
 numbers bit for bit. A block's state, actions and intermediates (≈ 7.5 kB per env) stay
-in the L1/L2 caches and every output is written once, in the env's batch-first layout. The compiled tensor graphs
-(:mod:`uavmec.env.batch_last`) instead write and read back ≈ 77 full-batch intermediates
-per step. Measured in docs/performance.md ("The CPU kernel", "The kernel in lanes").
+in the L1/L2 caches and every output is written once, in the env's batch-first layout.
+The compiled tensor graphs (:mod:`uavmec.env.batch_last`) instead write and read back
+≈ 77 full-batch intermediates per step. Measured in docs/performance.md ("The CPU kernel", "The kernel in lanes").
 
 The C++ source is compiled on first use by :func:`torch.utils.cpp_extension.load`
 (a C++ compiler and ninja are needed; the build is cached under
@@ -181,5 +181,4 @@ class CpuKernelSlot:
 
 
 __all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "OBS_CODES",
-           "kernel_params",
-           "load_kernel", "missing_toolchain"]
+           "kernel_params", "load_kernel", "missing_toolchain"]

@@ -7,11 +7,11 @@
 // so one instruction does the op for W environments. A block's state, actions and
 // randomness are transposed into tiles [feature][lane], its intermediates (≈ 7.5 kB per
 // env) stay in L1/L2, and each output is written once, transposed back to the env's
-// batch-first layout (the observations and state streamed past the caches); the compiled
+// batch-first layout (every float and int64 output streamed past the caches); the compiled
 // tensor graphs materialise ≈ 77 full-batch intermediates per step instead
 // (docs/performance.md). Same operation order as the tensor code where float32 rounding
-// could differ; built with -ffp-contract=off so that no
-// multiply-add is fused. Held equal to the eager env by tests/test_env_cpu_kernel.py.
+// could differ; built with -ffp-contract=off so that no multiply-add is fused. Held equal
+// to the eager env by tests/test_env_cpu_kernel.py.
 //
 // Python scalars reach torch's float32 ops rounded to float32; the wrapper
 // (uavmec/env/cpu_kernel.py) passes every constant as the double Python computes,
@@ -325,7 +325,8 @@ inline void stream_copy(void* dst, const void* src, int64_t bytes) {
   const char* s = static_cast<const char*>(src);
 #if defined(__AVX2__)
   int64_t i = 0;
-  const int64_t head = std::min<int64_t>(bytes, (32 - (reinterpret_cast<uintptr_t>(d) & 31)) & 31);
+  const int64_t misalign = static_cast<int64_t>(reinterpret_cast<uintptr_t>(d) & 31);
+  const int64_t head = std::min<int64_t>(bytes, (32 - misalign) & 31);
   std::copy(s, s + head, d);
   for (i = head; i + 32 <= bytes; i += 32)
     _mm256_stream_si256(reinterpret_cast<__m256i*>(d + i),
@@ -364,12 +365,11 @@ inline void store_i64(const I* tile, int64_t D, int64_t nv, int64_t* dst, int32_
   store_tile(tile, D, nv, tmp);
   for (int64_t i = 0; i < nv * D; ++i) dst[i] = tmp[i];
 }
-// store_i64, widened into buf (nv · D int64s) and streamed to dst
+// store_i64 through an L1 buffer (buf, room for nv · D int64s), then streamed to dst
 inline void stream_i64(const I* tile, int64_t D, int64_t nv, int64_t* dst, int32_t* tmp,
                        float* buf) {
   int64_t* wide = reinterpret_cast<int64_t*>(buf);
-  store_tile(tile, D, nv, tmp);
-  for (int64_t i = 0; i < nv * D; ++i) wide[i] = tmp[i];
+  store_i64(tile, D, nv, wide, tmp);
   stream_copy(dst, wide, nv * D * static_cast<int64_t>(sizeof(int64_t)));
 }
 inline void store_mask(const I* tile, int64_t D, int64_t nv, bool* dst, int32_t* tmp) {
@@ -428,7 +428,7 @@ struct Lanes {
   std::vector<I> eligible, bu, has, hop1, served1, holders, busy3, alloc, server, key,
       key_order, ostage, oowner, oentry, ogen, oup, odel, dlv, next_slot, truncated;
   std::vector<int32_t> tmp;  // int32 rows of the int64 and bool entries
-  std::vector<float> rows;   // the rows of the observations of W environments
+  std::vector<float> rows;   // the rows of W environments of an output, before streaming
   std::vector<uint16_t> half_rows;  // the same rounded to float16 / bfloat16
   int64_t sum_len;
   explicit Lanes(const Params& p) {
