@@ -6,10 +6,14 @@ current default build, and times ``env.step_tensors`` (the whole env step
 without TorchRL plumbing; actions drawn once beforehand, so the timing is the env's own)
 with each kernel in turn on the same env, ``--windows`` rounds of alternated windows at
 each B. The ratio is taken per pair of windows, so load drifting on a shared machine
-cannot fake it (docs/performance.md). One torch thread unless ``--threads``.
+cannot fake it (docs/performance.md). One torch thread unless ``--threads``. The base
+kernel is called through the current wrapper, so it must take the same parameter lists:
+a commit before ec9f61a (10 integer parameters, no observation dtype) fails with the
+kernel's "bad parameter count".
 
-Usage: ``python experiments/bench_kernel_ab.py --base 5a77f44 | --base-lanes 8
+Usage: ``python experiments/bench_kernel_ab.py --base ec9f61a | --base-lanes 8
 [--batches 1 64 1024 4096] [--windows 9] [--threads 1] [--env '{"num_devices": 9}'] [--lanes 8]
+[--seed 0]
 [--out results/bench_kernel_ab.json]`` (``--env``: ``make_env`` keywords, JSON)
 """
 
@@ -37,6 +41,7 @@ def main() -> None:
     base.add_argument("--base-lanes", type=int, choices=(8, 16),
                       help="the current kernel built with this many lanes is the baseline")
     ap.add_argument("--env", type=json.loads, default={}, help="make_env keywords (JSON)")
+    ap.add_argument("--seed", type=int, default=0, help="the env's and the actions' seed")
     ap.add_argument("--lanes", type=int, choices=(8, 16), default=None,
                     help="build both kernels with this many lanes (default: the machine's)")
     ap.add_argument("--batches", type=int, nargs="+", default=[1, 64, 1024, 4096])
@@ -67,8 +72,8 @@ def main() -> None:
     kernels = {"base": base_kernel, "head": cpu_kernel.load_kernel(lanes=args.lanes)}
     rows = []
     for batch in args.batches:
-        env = make_env(batch_size=(batch,), seed=0, compile_slot=True, **args.env)
-        cfg, gen = env.cfg, torch.Generator().manual_seed(0)
+        env = make_env(batch_size=(batch,), seed=args.seed, compile_slot=True, **args.env)
+        cfg, gen = env.cfg, torch.Generator().manual_seed(args.seed)
         env.reset()
         uav_a = torch.rand(batch, cfg.num_uavs, cfg.uav_action_dim, generator=gen) * 2 - 1
         bs_a = torch.rand(batch, 1, cfg.bs_action_dim, generator=gen) * 2 - 1
@@ -97,6 +102,7 @@ def main() -> None:
     record = {"command": "python " + shlex.join(["experiments/bench_kernel_ab.py", *sys.argv[1:]]),
               "base": args.base or f"HEAD with {args.base_lanes} lanes",
               "head_lanes": getattr(kernels["head"], "lanes", None), "env": args.env,
+              "seed": args.seed,
               "head": subprocess.run(
                   ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                   text=True).stdout.strip(),
