@@ -60,8 +60,16 @@ import time
 from pathlib import Path
 
 BATCHES = (1, 64, 1024, 4096)
-MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "layouts", "slots")
+MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "layouts", "slots",
+         "draws")
 BATCHED = ("eager", "compile_slot")
+DRAWS = ("torch", "env", "splitmix64")
+"""The fast mode's variants of drawing: ``torch`` (the benchmark's actions from torch's
+generator, ``uniform_``; the env's own draws too: the default env), ``env`` (the actions by
+``env.rand_action``, the env's counter-based sampler), ``splitmix64`` (that, and the env
+built with ``rng="splitmix64"``: every number from counter-based streams)."""
+LABELS = {"torch": "compile_slot", "env": "compile_slot+env_draw",
+          "splitmix64": "compile_slot+splitmix64"}
 
 
 def _windows(step, *, seconds: float, repeats: int, check_every: int) -> list[dict]:
@@ -93,7 +101,8 @@ def interface_bytes(env, td_out) -> int:
 
 
 def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "float32",
-                     batch_last_min_envs: int | None = None, slot: str | None = None):
+                     batch_last_min_envs: int | None = None, slot: str | None = None,
+                     draw: str = "torch"):
     """``(env, step, warm-up seconds, bytes per step, action-draw seconds per step)`` for a
     batched mode, warmed up.
 
@@ -101,7 +110,11 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
     mode's ``True``/``False``; ``batch_last_min_envs`` overrides
     ``uavmec.env.two_hop.BATCH_LAST_MIN_ENVS`` for this env (which compiled graph
     ``"inductor"`` builds). The action draw (uniform actions for B envs, part of every
-    timed step) is also timed alone, so a step's own cost can be given without it.
+    timed step) is also timed alone, so a step's own cost can be given without it:
+    ``draw="torch"`` fills them from torch's generator (``uniform_``), ``draw="env"`` by
+    ``env.rand_action`` (the env's counter-based sampler, :mod:`uavmec.env.action_sampler`),
+    ``draw="splitmix64"`` by ``env.rand_action`` of an env built with ``rng="splitmix64"``
+    (:data:`DRAWS`).
     """
     import torch
 
@@ -114,19 +127,23 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
     try:
         env = make_env(batch_size=(batch,), seed=0, device=device,
                        compile_slot=slot if slot is not None else (mode == "compile_slot"),
-                       obs_dtype=obs_dtype)
+                       obs_dtype=obs_dtype, rng="splitmix64" if draw == "splitmix64" else "torch")
     finally:
         two_hop.BATCH_LAST_MIN_ENVS = default
     cfg = env.cfg
     gen = torch.Generator(device=device).manual_seed(0)
     td = env.reset()
 
-    def act(td):  # uniform in [-1, 1), one pass per action tensor (not rand() * 2 - 1: three)
+    def act_torch(td):  # uniform in [-1, 1), one pass per tensor (not rand() * 2 - 1: three)
         td.set(("uav", "action"), torch.empty(batch, cfg.num_uavs, cfg.uav_action_dim,
                                               device=device).uniform_(-1.0, 1.0, generator=gen))
         td.set(("bs", "action"), torch.empty(batch, 1, cfg.bs_action_dim,
                                              device=device).uniform_(-1.0, 1.0, generator=gen))
         return td
+
+    if draw not in DRAWS:
+        raise ValueError(f"draw must be one of {DRAWS}, got {draw!r}")
+    act = act_torch if draw == "torch" else env.rand_action
 
     sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
     t0 = time.perf_counter()
@@ -151,9 +168,9 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
 
 
 def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repeats: int,
-                    obs_dtype: str = "float32") -> dict:
+                    obs_dtype: str = "float32", draw: str = "torch") -> dict:
     _, step, warmup_s, bytes_step, draw_s = _batched_stepper(batch, mode=mode, device=device,
-                                                             obs_dtype=obs_dtype)
+                                                             obs_dtype=obs_dtype, draw=draw)
     wins = _windows(step, seconds=seconds, repeats=repeats, check_every=1 if batch >= 1024 else 10)
     out = {"bytes_per_env_step": bytes_step / batch, "warmup_s": warmup_s,
            "action_draw_s_per_step": draw_s, **_summary(wins, batch)}
@@ -163,7 +180,7 @@ def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repea
 
 
 def _alternated(steppers: dict, batch: int, *, seconds: float, repeats: int, slow: str,
-                fast: str, ratio_key: str) -> dict:
+                fast: str, ratio_key: str, keep_windows: bool = False) -> dict:
     """Windows of each stepper alternated in one process, ``repeats`` rounds: each one's
     summary, and the speed-up of ``fast`` over ``slow`` per pair of windows and its median
     (a ratio that load drift between two separate runs cannot fake, docs/performance.md)."""
@@ -175,7 +192,8 @@ def _alternated(steppers: dict, batch: int, *, seconds: float, repeats: int, slo
     out = {name: _summary(w, batch) for name, w in wins.items()}
     ratios = [(s["wall_s"] / s["steps"]) / (f["wall_s"] / f["steps"])
               for s, f in zip(wins[slow], wins[fast])]
-    return {**out, f"{ratio_key}_per_pair": ratios, ratio_key: statistics.median(ratios)}
+    return {**out, f"{ratio_key}_per_pair": ratios, ratio_key: statistics.median(ratios),
+            **({"_windows": wins} if keep_windows else {})}
 
 
 def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
@@ -195,6 +213,21 @@ def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) ->
                                                batch_last_min_envs=1, slot="inductor")[1]}
     return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="batch_first",
                        fast="batch_last", ratio_key="batch_last_over_batch_first")
+
+
+def measure_draws(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
+    """The fast mode with each of :data:`DRAWS`, one process, windows alternated; speed-ups
+    over ``torch`` per pair of windows and their medians."""
+    steppers = {name: _batched_stepper(batch, mode="compile_slot", device=device, draw=name)[1]
+                for name in DRAWS}
+    out = _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="torch",
+                      fast="env", ratio_key="env_draw_over_torch_draw", keep_windows=True)
+    wins = out.pop("_windows")
+    ratios = [(s["wall_s"] / s["steps"]) / (f["wall_s"] / f["steps"])
+              for s, f in zip(wins["torch"], wins["splitmix64"])]
+    out["splitmix64_over_torch_draw_per_pair"] = ratios
+    out["splitmix64_over_torch_draw"] = statistics.median(ratios)
+    return out
 
 
 def measure_slots(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
@@ -267,6 +300,28 @@ def rng_rate(*, threads: int, numbers: int, seconds: float = 1.0) -> dict:
             "loadavg": os.getloadavg()}
 
 
+def sampler_rate(*, threads: int, numbers: int, seconds: float = 1.0) -> dict:
+    """Measured rate of ``env.rand_action``'s sampler (:func:`uavmec.env.action_sampler.uniform`,
+    the C++ loop on the CPU), numbers per second, median of 5 windows."""
+    import torch
+
+    from uavmec.env import action_sampler
+
+    torch.set_num_threads(threads)
+    seed, offset = action_sampler.stream_seed(0), 0
+    action_sampler.uniform((numbers,), seed=seed, offset=offset)
+    rates = []
+    for _ in range(5):
+        reps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds / 5:
+            offset += numbers
+            action_sampler.uniform((numbers,), seed=seed, offset=offset)
+            reps += 1
+        rates.append(numbers * reps / (time.perf_counter() - t0))
+    return {"numbers": numbers, "threads": threads, "numbers_per_s": statistics.median(rates),
+            "loadavg": os.getloadavg()}
+
+
 def copy_bandwidth(*, threads: int, sizes_mb: tuple[float, ...], seconds: float = 1.0) -> list[dict]:
     """Measured ``dst.copy_(src)`` bandwidth, (read + written) bytes / s, median of 5 windows."""
     import torch
@@ -301,12 +356,15 @@ def single(a: argparse.Namespace) -> dict:
         row = measure_layouts(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode == "slots":
         row = measure_slots(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
+    elif a.mode == "draws":
+        row = measure_draws(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode in BATCHED:
         row = measure_batched(a.single, mode=a.mode, device=a.device, seconds=a.seconds,
-                              repeats=a.repeats, obs_dtype=a.obs_dtype)
+                              repeats=a.repeats, obs_dtype=a.obs_dtype, draw=a.draw)
     else:
         row = measure_facade(mode=a.mode, device=a.device, seconds=a.seconds, repeats=a.repeats)
-    return {"mode": a.mode, "batch": a.single, "obs_dtype": a.obs_dtype, **row,
+    draw = {"draw": a.draw} if a.mode in BATCHED else {}
+    return {"mode": a.mode, "batch": a.single, "obs_dtype": a.obs_dtype, **draw, **row,
             "loadavg_before": load0,
             "loadavg_after": os.getloadavg()}
 
@@ -325,6 +383,11 @@ def main() -> None:
     p.add_argument("--batches", type=int, nargs="*", default=list(BATCHES))
     p.add_argument("--single", type=int, default=None, help=argparse.SUPPRESS)
     p.add_argument("--mode", default="eager", choices=MODES, help=argparse.SUPPRESS)
+    p.add_argument("--draw", default="torch", choices=DRAWS, help=argparse.SUPPRESS)
+    p.add_argument("--draws", nargs="+", default=list(DRAWS), choices=DRAWS,
+                   help="the fast mode's action draws, each a row: 'torch' (torch's generator, "
+                        "uniform_) and 'env' (env.rand_action, the counter-based sampler); "
+                        "eager rows always draw with torch")
     from uavmec.env.two_hop import OBS_DTYPES
 
     p.add_argument("--obs-dtype", default="float32", choices=tuple(OBS_DTYPES),
@@ -340,13 +403,15 @@ def main() -> None:
     command = " ".join(shlex.quote(x) for x in [Path(sys.executable).name, *sys.argv])
     rows = []
     for mode in a.modes:
-        batches = (a.batches if mode in (*BATCHED, "layouts", "slots") else [4096]
+        batches = (a.batches if mode in (*BATCHED, "layouts", "slots", "draws") else [4096]
                    if mode == "interleaved"
                    else [1])
-        for b in batches:
+        runs = [(b, d) for d in (a.draws if mode == "compile_slot" else ["torch"])
+                for b in batches]
+        for b, draw in runs:
             cmd = [sys.executable, __file__, "--single", str(b), "--mode", mode, "--device",
                    a.device, "--seconds", str(a.seconds), "--repeats", str(a.repeats),
-                   "--threads", str(a.threads), "--obs-dtype", a.obs_dtype]
+                   "--threads", str(a.threads), "--obs-dtype", a.obs_dtype, "--draw", draw]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode != 0:
                 print(f"{mode} B={b} failed:\n{res.stderr[-2000:]}", file=sys.stderr, flush=True)
@@ -367,6 +432,15 @@ def main() -> None:
                       f"{r['kernel_over_inductor']:.2f}x (median of pairs)  "
                       f"load {r['loadavg_before'][0]:.2f}", flush=True)
                 continue
+            if mode == "draws":
+                print(f"draws            B={b:5d}  torch's draw "
+                      f"{r['torch']['env_steps_per_s']:10,.0f}, env.rand_action "
+                      f"{r['env']['env_steps_per_s']:10,.0f}, + rng=splitmix64 "
+                      f"{r['splitmix64']['env_steps_per_s']:10,.0f} env-steps/s: "
+                      f"{r['env_draw_over_torch_draw']:.2f}x, "
+                      f"{r['splitmix64_over_torch_draw']:.2f}x (medians of pairs)  "
+                      f"load {r['loadavg_before'][0]:.2f}", flush=True)
+                continue
             if mode == "interleaved":
                 print(f"interleaved      B={b:5d}  eager {r['eager']['env_steps_per_s']:10,.0f}, "
                       f"compile_slot {r['compile_slot']['env_steps_per_s']:10,.0f} env-steps/s: "
@@ -376,7 +450,8 @@ def main() -> None:
             extra = (f"  {r['bytes_per_env_step']:7.0f} B/env-step, "
                      f"{r['env_steps_per_s_without_action_draw']:12,.0f} without the action draw"
                      if "bytes_per_env_step" in r else "")
-            print(f"{mode:16s} B={b:5d}  {r['env_steps_per_s']:12,.0f} env-steps/s  "
+            label = LABELS[r["draw"]] if mode == "compile_slot" else mode
+            print(f"{label:16s} B={b:5d}  {r['env_steps_per_s']:12,.0f} env-steps/s  "
                   f"({r['env_steps_per_cpu_s']:12,.0f} per CPU-s)  {r['ms_per_step']:8.3f} ms/step"
                   f"{extra}  load {r['loadavg_before'][0]:.2f}", flush=True)
     bw = copy_bandwidth(threads=a.threads, sizes_mb=(32.0, 512.0)) if a.device == "cpu" else []
@@ -390,16 +465,24 @@ def main() -> None:
     if rng is not None:
         print(f"torch.rand: {1e9 / rng['numbers_per_s']:.2f} ns/number at "
               f"{rng['numbers']:,} numbers per call")
+    sampler = (sampler_rate(threads=a.threads, numbers=4096 * draws["bench_actions"])
+               if a.device == "cpu" and set(a.draws) - {"torch"} else None)
+    if sampler is not None:
+        print(f"env.rand_action's sampler: {1e9 / sampler['numbers_per_s']:.2f} ns/number at "
+              f"{sampler['numbers']:,} numbers per call")
     summary = {"command": command, "device": a.device, "threads": a.threads,
                "machine": platform.platform(), "processor": platform.processor() or None,
                "cpu_count": os.cpu_count(), "python": platform.python_version(),
                "torch": __import__("torch").__version__,
                "note": "shared machine: rates are wall-clock medians with the load average "
                        "recorded per row; env_steps_per_cpu_s is less sensitive to load",
-               "copy_bandwidth": bw, "rng": rng, "random_numbers_per_env_step": draws,
+               "copy_bandwidth": bw, "rng": rng, "action_sampler": sampler,
+               "random_numbers_per_env_step": draws,
                "rows": rows, "ratios_4096_over_1": {}, "bandwidth_limit": {}, "rng_limit": {}}
-    for mode in BATCHED:
-        rate = {r["batch"]: r for r in rows if r["mode"] == mode}
+    for mode, draw in [("eager", "torch")] + [("compile_slot", d) for d in DRAWS]:
+        rate = {r["batch"]: r for r in rows
+                if r["mode"] == mode and r.get("draw", "torch") == draw}
+        mode = LABELS[draw] if mode == "compile_slot" else mode
         if 1 in rate and 4096 in rate:
             ratio = rate[4096]["env_steps_per_s"] / rate[1]["env_steps_per_s"]
             summary["ratios_4096_over_1"][mode] = ratio
@@ -416,7 +499,7 @@ def main() -> None:
             print(f"{mode}: {r['bytes_per_env_step']:.0f} B/env-step at the interface → the copy "
                   f"bandwidth allows {lim['env_steps_per_s_at_copy_bandwidth']:,.0f} env-steps/s; "
                   f"measured uses {100 * lim['fraction_of_bandwidth_used']:.1f}% of it")
-        if 4096 in rate and rng is not None:
+        if 4096 in rate and rng is not None and draw == "torch":
             r, per_s = rate[4096], rng["numbers_per_s"]
             total = sum(draws.values())
             summary["rng_limit"][mode] = {
@@ -430,6 +513,21 @@ def main() -> None:
                   f"allows {lim['env_steps_per_s_at_rng_rate']:,.0f} env-steps/s "
                   f"({lim['env_steps_per_s_at_rng_rate_slot_only']:,.0f} for the env's own); "
                   f"drawing is {100 * lim['fraction_of_step_drawing']:.0f}% of the measured step")
+        if 4096 in rate and rng is not None and sampler is not None and draw != "torch":
+            r = rate[4096]
+            slot_rate = rng["numbers_per_s"] if draw == "env" else sampler["numbers_per_s"]
+            per_env_step = (draws["slot"] / slot_rate
+                            + draws["bench_actions"] / sampler["numbers_per_s"])
+            summary["rng_limit"][mode] = {
+                "env_steps_per_s_at_rng_rate": 1.0 / per_env_step,
+                "fraction_of_step_drawing": r["env_steps_per_s"] * per_env_step,
+            }
+            lim = summary["rng_limit"][mode]
+            source = "torch's generator" if draw == "env" else "the sampler"
+            print(f"{mode}: the env's {draws['slot']} numbers/env-step from {source} and "
+                  f"the {draws['bench_actions']} action numbers from the sampler allow "
+                  f"{lim['env_steps_per_s_at_rng_rate']:,.0f} env-steps/s; drawing is "
+                  f"{100 * lim['fraction_of_step_drawing']:.0f}% of the measured step")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(summary, indent=2))

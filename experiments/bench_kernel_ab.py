@@ -60,13 +60,18 @@ def main() -> None:
     if args.base_lanes is not None:
         base_kernel = cpu_kernel.load_kernel(lanes=args.base_lanes)
     else:
-        src = subprocess.run(["git", "show", f"{args.base}:uavmec/env/csrc/slot_cpu.cpp"],
-                             cwd=ROOT, check=True, capture_output=True, text=True).stdout
-        tmp = Path(tempfile.mkdtemp()) / "slot_cpu_base.cpp"
-        tmp.write_text(src)
+        tmpdir, sources = Path(tempfile.mkdtemp()), []
+        for name in ("slot_cpu.cpp", "uniform_cpu.cpp"):  # the sampler's file since 2026-12-21
+            res = subprocess.run(["git", "show", f"{args.base}:uavmec/env/csrc/{name}"],
+                                 cwd=ROOT, capture_output=True, text=True)
+            if res.returncode != 0 and name == "slot_cpu.cpp":
+                raise SystemExit(f"no slot_cpu.cpp at {args.base}: {res.stderr.strip()}")
+            if res.returncode == 0:
+                (tmpdir / name).write_text(res.stdout)
+                sources.append(str(tmpdir / name))
         width = [] if args.lanes is None else [f"-DUAVMEC_LANES={args.lanes}"]
         base_kernel = cpp_extension.load(name=f"uavmec_slot_cpu_base{args.lanes or ''}",
-                                         sources=[str(tmp)],
+                                         sources=sources,
                                          extra_cflags=[*cpu_kernel.CFLAGS, *width],
                                          extra_ldflags=["-fopenmp"])
     kernels = {"base": base_kernel, "head": cpu_kernel.load_kernel(lanes=args.lanes)}

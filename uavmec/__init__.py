@@ -16,7 +16,7 @@ from uavmec.env.config import EnvConfig
 
 def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
              device: str = "cpu", compile_slot: bool | str = False,
-             obs_dtype: Any = "float32", **env_overrides: Any):
+             obs_dtype: Any = "float32", rng: str = "torch", **env_overrides: Any):
     """Build a :class:`~uavmec.env.two_hop.TwoHopAoIEnv` (SPEC §14).
 
     Args:
@@ -33,6 +33,9 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
             ``"float16"`` or ``"bfloat16"`` (or the ``torch.dtype``); the dynamics stay
             float32 (:class:`~uavmec.env.two_hop.TwoHopAoIEnv`). Anything else raises
             :class:`~uavmec.env.ConfigError` naming ``obs_dtype``.
+        rng: the env's generator, ``"torch"`` (default) or ``"splitmix64"`` (a counter-based
+            stream: same distributions, cheaper and parallel on the CPU, the same episodes
+            on every device; :class:`~uavmec.env.two_hop.TwoHopAoIEnv`).
         **env_overrides: keys of :class:`EnvConfig` (SPEC §14 names).
 
     Examples:
@@ -44,4 +47,4 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
 
     cfg = EnvConfig.from_dict(env_overrides)
     return TwoHopAoIEnv(cfg, batch_size=batch_size, seed=seed, device=device,
-                        compile_slot=compile_slot, obs_dtype=obs_dtype)
+                        compile_slot=compile_slot, obs_dtype=obs_dtype, rng=rng)

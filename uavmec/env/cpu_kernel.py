@@ -39,6 +39,9 @@ from uavmec.env.observations import hop1_rate_ref, hop2_log_ref
 from uavmec.env.state import EnvState
 
 SOURCE = Path(__file__).with_name("csrc") / "slot_cpu.cpp"
+SOURCES = (SOURCE, SOURCE.with_name("uniform_cpu.cpp"))
+"""The extension's sources: the slot, and the counter-based uniform sampler of
+:mod:`uavmec.env.action_sampler` (built into the same module)."""
 NEW_STATE_FIELDS = tuple(name for name in STATE_FEATURE_DIMS if name != "dev_xy")
 """The :class:`EnvState` fields the kernel returns, in its order (it reads all of them, in
 :data:`~uavmec.env.batch_last.STATE_FEATURE_DIMS` order; the devices do not move)."""
@@ -92,7 +95,7 @@ def load_kernel(lanes: int | None = None) -> ModuleType:
     width = [] if lanes is None else [f"-DUAVMEC_LANES={lanes}"]
     return cpp_extension.load(
         name="uavmec_slot_cpu" if lanes is None else f"uavmec_slot_cpu_lanes{lanes}",
-        sources=[str(SOURCE)],
+        sources=[str(x) for x in SOURCES],
         extra_cflags=[*CFLAGS, *width, *os.environ.get("UAVMEC_KERNEL_CFLAGS", "").split()],
         extra_ldflags=["-fopenmp"],
         verbose=os.environ.get("UAVMEC_KERNEL_VERBOSE") == "1")
@@ -180,5 +183,5 @@ class CpuKernelSlot:
         return state, info, result
 
 
-__all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "OBS_CODES",
+__all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "OBS_CODES", "SOURCES",
            "kernel_params", "load_kernel", "missing_toolchain"]

@@ -15,6 +15,7 @@ from torch import Tensor
 from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from uavmec.env.action_sampler import ACTIONS, CounterStream
 from uavmec.env.batch_last import BatchLastSlot
 from uavmec.env.cpu_kernel import CpuKernelSlot
 from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
@@ -60,6 +61,20 @@ def fast_slot(compile_slot: bool | str, device: torch.device) -> str | None:
         return compile_slot
     raise ConfigError("compile_slot", f"must be true, false or one of {list(FAST_SLOTS)}, "
                                       f"got {compile_slot!r}")
+
+
+RNGS = ("torch", "splitmix64")
+"""The env's generators (``rng``): torch's (``torch.Generator``, the default) or a
+counter-based SplitMix64 stream (:class:`~uavmec.env.action_sampler.CounterStream`)."""
+
+
+def env_rng(value: str, device: torch.device) -> torch.Generator | CounterStream:
+    """The generator ``rng`` names, or :class:`ConfigError` naming ``rng``."""
+    if value == "torch":
+        return torch.Generator(device=device)
+    if value == "splitmix64":
+        return CounterStream()
+    raise ConfigError("rng", f"must be one of {list(RNGS)}, got {value!r}")
 
 
 def observation_dtype(value: torch.dtype | str) -> torch.dtype:
@@ -108,6 +123,14 @@ class TwoHopAoIEnv(EnvBase):
             observation; relative error ≤ 2⁻¹¹ for float16, ≤ 2⁻⁸ for bfloat16, every
             entry being O(1), far below float16's 65504). The project's actors and
             critics run float32: cast a stored batch back (``.float()``) before a loss.
+        rng: the generator of the env's own draws (positions, tasks, fading):
+            ``"torch"`` (default; a ``torch.Generator`` on ``device``, what every recorded
+            result used) or ``"splitmix64"`` (a counter-based SplitMix64 stream,
+            :class:`~uavmec.env.action_sampler.CounterStream`: the same distributions,
+            ≈ 10× cheaper on the CPU and parallel, and the same episodes on every device
+            for a seed; the two give different episodes for one seed). Anything else
+            raises :class:`ConfigError` naming ``rng``. :meth:`rand_action` draws from its
+            own SplitMix64 stream either way.
 
     Examples:
         >>> from uavmec import make_env
@@ -122,11 +145,12 @@ class TwoHopAoIEnv(EnvBase):
     def __init__(self, cfg: EnvConfig, *, batch_size: tuple[int, ...] | int | torch.Size = (),
                  seed: int | None = None, device: str | torch.device = "cpu",
                  validate_actions: bool = True, compile_slot: bool = False,
-                 obs_dtype: torch.dtype | str = torch.float32) -> None:
+                 obs_dtype: torch.dtype | str = torch.float32, rng: str = "torch") -> None:
         if isinstance(batch_size, int):
             batch_size = (batch_size,)
         slot = fast_slot(compile_slot, torch.device(device))
         obs_dtype = observation_dtype(obs_dtype)
+        generator = env_rng(rng, torch.device(device))
         super().__init__(device=device, batch_size=torch.Size(batch_size))
         self.obs_dtype = obs_dtype
         cfg.validate()
@@ -135,7 +159,8 @@ class TwoHopAoIEnv(EnvBase):
         self.dtype = torch.float32
         self._bs_xy = (cfg.area_m / 2.0, cfg.area_m / 2.0)
         self._make_specs()
-        self.rng = torch.Generator(device=self.device)
+        self.rng = generator  # positions, tasks, fading (not rand_action's actions)
+        self.rng_name = rng
         if seed is None:
             seed = int(torch.randint(0, 2**31 - 1, (1,)).item())
         self._set_seed(seed)
@@ -210,15 +235,47 @@ class TwoHopAoIEnv(EnvBase):
             seed = int(torch.randint(0, 2**31 - 1, (1,)).item())
         self.rng.manual_seed(int(seed))
         self._seed = int(seed)
+        self._action_rng = CounterStream(int(seed), ACTIONS)  # rand_action's stream
+
+    def rand_action(self, tensordict: TensorDictBase | None = None) -> TensorDictBase:
+        """Uniform random actions over the action box [−1, 1), for every env of the batch.
+
+        TorchRL's ``EnvBase.rand_action`` semantics (the actions written into
+        ``tensordict``, or a new one), drawn from the env's own counter-based SplitMix64
+        stream (:mod:`uavmec.env.action_sampler`, seeded by :meth:`set_seed`), not from
+        torch's generator: ≈ 10× faster on the CPU (0.23 against 2.0 ms for B = 4096 on
+        one core), the same numbers on every device and whether or not the C++ sampler is
+        built. The UAV actions ``[*B, M, A_U]`` take the stream's next ``B·M·A_U`` numbers,
+        then the BS actions ``[*B, 1, A_B]``; the slot's randomness still comes from
+        ``self.rng``, so a random-action rollout's dynamics are unchanged by this method.
+        ``self.full_action_spec.rand()`` still draws from torch's generator.
+        """
+        batch = self.batch_size
+        if tensordict is None:
+            tensordict = TensorDict({}, batch_size=batch, device=self.device)
+        elif tensordict.batch_size != batch:
+            raise RuntimeError(f"rand_action: tensordict batch size {tuple(tensordict.batch_size)}"
+                               f" is not the env's {tuple(batch)}")
+        c, rng, device = self.cfg, self._action_rng, self.device
+        tensordict.set(("uav", "action"),
+                       rng.rand((*batch, c.num_uavs, c.uav_action_dim), device=device,
+                                low=-1.0, high=1.0))
+        tensordict.set(("bs", "action"),
+                       rng.rand((*batch, 1, c.bs_action_dim), device=device, low=-1.0, high=1.0))
+        return tensordict
 
     # ------------------------------------------------------------------ draws
+    def _rand(self, shape: tuple[int, ...]) -> Tensor:
+        """Uniforms in [0, 1) from the env's generator (``rng``), float32 on its device."""
+        if isinstance(self.rng, CounterStream):
+            return self.rng.rand(shape, device=self.device)
+        return torch.rand(shape, generator=self.rng, device=self.device, dtype=self.dtype)
+
     def _uniform(self, shape: tuple[int, ...], lo: float, hi: float) -> Tensor:
-        u = torch.rand(shape, generator=self.rng, device=self.device, dtype=self.dtype)
-        return lo + (hi - lo) * u
+        return lo + (hi - lo) * self._rand(shape)
 
     def _draw_tasks(self, shape: tuple[int, ...]) -> tuple[Tensor, Tensor]:
-        u = torch.rand((*shape, 2), generator=self.rng, device=self.device, dtype=self.dtype)
-        return self._tasks_from_uniform(u)
+        return self._tasks_from_uniform(self._rand((*shape, 2)))
 
     def _tasks_from_uniform(self, u: Tensor) -> tuple[Tensor, Tensor]:
         """D_k ~ U[task_data_kb]·8192 bits and C_k ~ U[task_cycles] from uniforms ``[..., 2]``."""
@@ -389,11 +446,10 @@ class TwoHopAoIEnv(EnvBase):
     def draw_slot_randomness(self) -> tuple[Tensor, Tensor]:
         """Uniform draws one slot consumes: fading ``[*B, M, L]``, new tasks ``[*B, K, 2]``."""
         c, bs = self.cfg, tuple(self.batch_size)
-        kw = {"generator": self.rng, "device": self.device, "dtype": self.dtype}
-        fade_u = (torch.rand((*bs, c.num_uavs, c.hop2_subcarriers), **kw) if c.fading
+        fade_u = (self._rand((*bs, c.num_uavs, c.hop2_subcarriers)) if c.fading
                   else torch.zeros((*bs, c.num_uavs, c.hop2_subcarriers), device=self.device,
                                    dtype=self.dtype))
-        return fade_u, torch.rand((*bs, c.num_devices, 2), **kw)
+        return fade_u, self._rand((*bs, c.num_devices, 2))
 
     def simulate_slot(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
                       randomness: tuple[Tensor, Tensor] | None = None
@@ -677,11 +733,15 @@ class TwoHopAoIEnv(EnvBase):
         and its generator (for a training checkpoint; ``state_dict`` is nn.Module's)."""
         return {"state": None if self._state is None else self._state.as_dict(),
                 "info": None if self._info is None else dict(self._info),
-                "rng": self.rng.get_state()}
+                "rng": self.rng.get_state(), "rng_name": self.rng_name}
 
     def load_runtime_state(self, snapshot: Mapping[str, Any]) -> None:
         """Restore :meth:`runtime_state` (from any device's run) on this env's device."""
         state, info = snapshot["state"], snapshot["info"]
+        rng = snapshot.get("rng_name", "torch")
+        if rng != self.rng_name:
+            raise ConfigError("rng", f"the snapshot was taken with rng={rng!r}, this env has "
+                                     f"rng={self.rng_name!r}")
         self._state = None if state is None else EnvState(**state).to(self.device)
         self._info = None if info is None else {k: v.to(self.device) for k, v in info.items()}
         self.rng.set_state(snapshot["rng"])

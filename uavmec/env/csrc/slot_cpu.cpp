@@ -1118,7 +1118,13 @@ torch::Tensor round_obs(const torch::Tensor& x, int64_t code) {
   return out;
 }
 
+namespace uavmec {
+void uniform_(torch::Tensor out, int64_t seed, int64_t offset, double low, double high);
+}  // uniform_cpu.cpp
+
 PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
+  m.def("uniform_", &uavmec::uniform_,
+        "numbers offset.. of a SplitMix64 stream as uniforms in [low, high) (uniform_cpu.cpp)");
   m.def("round_obs", &round_obs, "float32 to float16 (1) / bfloat16 (2), as the kernel rounds");
   m.def("slot", &slot, "One slot of N environments (uavmec.env.cpu_kernel)");
   m.attr("lanes") = W;  // environments per block
