@@ -37,7 +37,7 @@ evaluate: $(STAMP)
 # one thread, every mode; then the fast mode and its draws on both threads (the fastest mode)
 bench: $(STAMP)
 	$(PY) experiments/bench_env.py --out results/bench_env.json
-	$(PY) experiments/bench_env.py --modes compile_slot draws --threads 2 --out results/bench_env_threads2.json
+	$(PY) experiments/bench_env.py --modes compile_slot draws ratio --threads 2 --out results/bench_env_threads2.json
 
 # PROFILE=quick (default): figures/ and docs/results.md from results/records/ (committed);
 # PROFILE=smoke: a few-minute end-to-end check into outputs/reproduce-smoke/ (conf/reproduce/smoke.yaml)

@@ -14,7 +14,15 @@ are its own):
   (:mod:`uavmec.env.batch_last`, what runs from there), alternated likewise: where the
   threshold should sit;
 * ``slots``: at each B the C++ kernel (``compile_slot="kernel"``, what ``True`` runs on
-  the CPU) and the compiled graph (``compile_slot="inductor"``), alternated likewise.
+  the CPU) and the compiled graph (``compile_slot="inductor"``), alternated likewise;
+* ``draws``: at each B the fast mode with each of :data:`DRAWS` (the benchmark's actions
+  from torch's generator; from ``env.rand_action``; that and ``rng="splitmix64"``),
+  alternated likewise;
+* ``ratio``: the fastest variant (``rng="splitmix64"``, ``env.rand_action``) at B = 1 and
+  B = 4096 in one process, alternated: the B = 4096 / B = 1 ratio per pair of windows.
+
+The ``compile_slot`` rows run once per ``--draws`` variant (default all three; eager
+always draws with torch).
 
 The batched modes step the default scenario (K=15, M=5) with uniform random actions
 (``uniform_(-1, 1)``, one pass per action tensor; until 2026-12-21 ``rand() * 2 - 1``, two
@@ -61,7 +69,7 @@ from pathlib import Path
 
 BATCHES = (1, 64, 1024, 4096)
 MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "layouts", "slots",
-         "draws")
+         "draws", "ratio")
 BATCHED = ("eager", "compile_slot")
 DRAWS = ("torch", "env", "splitmix64")
 """The fast mode's variants of drawing: ``torch`` (the benchmark's actions from torch's
@@ -230,6 +238,26 @@ def measure_draws(batch: int, *, device: str, seconds: float, repeats: int) -> d
     return out
 
 
+def measure_ratio(batch: int, *, device: str, seconds: float, repeats: int,
+                  draw: str = "splitmix64") -> dict:
+    """The fast mode (``draw``'s variant) at B = 1 and at ``batch`` in one process, windows
+    alternated: env-steps/s at ``batch`` over B = 1, per pair of windows and its median
+    (issue 8's "≥ 300× B = 1" without the load drifting between two processes)."""
+    steppers = {"b1": _batched_stepper(1, mode="compile_slot", device=device, draw=draw)[1],
+                "big": _batched_stepper(batch, mode="compile_slot", device=device,
+                                        draw=draw)[1]}
+    wins: dict[str, list[dict]] = {name: [] for name in steppers}
+    for _ in range(repeats):
+        for name, step in steppers.items():
+            wins[name] += _windows(step, seconds=seconds, repeats=1,
+                                   check_every=10 if name == "b1" else 1)
+    one, big = _summary(wins["b1"], 1), _summary(wins["big"], batch)
+    ratios = [(batch * b["steps"] / b["wall_s"]) / (o["steps"] / o["wall_s"])
+              for o, b in zip(wins["b1"], wins["big"])]
+    return {"draw": draw, "b1": one, "big": big, "ratio_per_pair": ratios,
+            "ratio": statistics.median(ratios)}
+
+
 def measure_slots(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
     """``compile_slot="kernel"`` and ``"inductor"`` in one process, windows alternated."""
     steppers = {name: _batched_stepper(batch, mode="compile_slot", device=device, slot=name)[1]
@@ -358,6 +386,8 @@ def single(a: argparse.Namespace) -> dict:
         row = measure_slots(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode == "draws":
         row = measure_draws(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
+    elif a.mode == "ratio":
+        row = measure_ratio(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode in BATCHED:
         row = measure_batched(a.single, mode=a.mode, device=a.device, seconds=a.seconds,
                               repeats=a.repeats, obs_dtype=a.obs_dtype, draw=a.draw)
@@ -404,7 +434,7 @@ def main() -> None:
     rows = []
     for mode in a.modes:
         batches = (a.batches if mode in (*BATCHED, "layouts", "slots", "draws") else [4096]
-                   if mode == "interleaved"
+                   if mode in ("interleaved", "ratio")
                    else [1])
         runs = [(b, d) for d in (a.draws if mode == "compile_slot" else ["torch"])
                 for b in batches]
@@ -431,6 +461,14 @@ def main() -> None:
                       f"{r['inductor']['env_steps_per_s']:10,.0f} env-steps/s: kernel/inductor "
                       f"{r['kernel_over_inductor']:.2f}x (median of pairs)  "
                       f"load {r['loadavg_before'][0]:.2f}", flush=True)
+                continue
+            if mode == "ratio":
+                print(f"ratio            B={b:5d}  fast mode ({LABELS[r['draw']]}) "
+                      f"{r['big']['env_steps_per_s']:10,.0f} env-steps/s, at B=1 "
+                      f"{r['b1']['env_steps_per_s']:8,.0f}: {r['ratio']:.0f}x (median of "
+                      f"pairs, range {min(r['ratio_per_pair']):.0f}-"
+                      f"{max(r['ratio_per_pair']):.0f})  load {r['loadavg_before'][0]:.2f}",
+                      flush=True)
                 continue
             if mode == "draws":
                 print(f"draws            B={b:5d}  torch's draw "
