@@ -149,6 +149,21 @@ def test_same_seed_same_trajectory_and_matches_torch_env() -> None:
     np.testing.assert_array_equal(first[0]["uav"], td["uav", "observation"].numpy())
 
 
+def test_splitmix64_rng_reaches_the_env() -> None:
+    """``rng="splitmix64"``: reproducible, other numbers than the default, and the TorchRL
+    env's with the same option (the facade passes it through)."""
+    env = TwoHopAoIGymEnv(rng="splitmix64", **SMALL)
+    env.action_space.seed(5)
+    actions = [env.action_space.sample() for _ in range(6)]
+    first, second = _trajectory(env, 11, actions), _trajectory(env, 11, actions)
+    for a, b in zip(first, second):
+        np.testing.assert_array_equal(a["state"], b["state"])
+    default = _trajectory(TwoHopAoIGymEnv(**SMALL), 11, actions)
+    assert not np.array_equal(default[0]["state"], first[0]["state"])
+    td = make_env(seed=11, rng="splitmix64", **SMALL).reset()
+    np.testing.assert_array_equal(first[0]["state"], td["state"].numpy())
+
+
 def test_unseeded_first_reset_uses_np_random() -> None:
     a, b = TwoHopAoIGymEnv(**SMALL), TwoHopAoIGymEnv(**SMALL)
     a._np_random, _ = gym.utils.seeding.np_random(7)

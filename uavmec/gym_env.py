@@ -173,6 +173,9 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         device: torch device of the simulation (observations come back as numpy).
         compile_slot: run the env's fast mode (:func:`uavmec.make_env`'s key of that
             name; same values, the first step compiles).
+        rng: the env's generator, ``"torch"`` (default) or ``"splitmix64"``
+            (:func:`uavmec.make_env`'s key of that name: the same distributions from a
+            counter-based stream, the same episodes on every device).
         **env_overrides: :class:`EnvConfig` keys (SPEC §14 names), validated;
             a bad key or value raises :class:`~uavmec.env.config.ConfigError` naming it.
 
@@ -189,7 +192,7 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, *, cfg: EnvConfig | None = None,
-                 device: str = "cpu", compile_slot: bool | str = False,
+                 device: str = "cpu", compile_slot: bool | str = False, rng: str = "torch",
                  **env_overrides: Any) -> None:
         from uavmec.env.two_hop import TwoHopAoIEnv
 
@@ -202,7 +205,7 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         # seed=0 only avoids touching torch's global RNG; reset() always seeds first;
         # actions are checked by _action, so the env does not check them again
         self._env = TwoHopAoIEnv(self.cfg, batch_size=(), seed=0, device=device,
-                                 validate_actions=False, compile_slot=compile_slot)
+                                 validate_actions=False, compile_slot=compile_slot, rng=rng)
         self._seeded = False
         self._flat: dict[str, torch.Tensor] | None = None
         self._done = False
