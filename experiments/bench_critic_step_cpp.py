@@ -17,7 +17,6 @@ Usage: ``python experiments/bench_critic_step_cpp.py [--net quick|paper] [--roun
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
@@ -140,12 +139,9 @@ def main() -> None:
           f"{out['ms_per_critic_step']['reference']:.2f}, C++ without autograd "
           f"{out['ms_per_critic_step']['cpp']:.2f}: {out['speedup']:.2f}x (pairs "
           f"{min(ratios):.2f}-{max(ratios):.2f})")
-    path = Path(a.out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=2))
-    tmp.replace(path)
-    print(f"wrote {path}")
+    from uavmec.io import atomic_write_json
+
+    print(f"wrote {atomic_write_json(a.out, out)}")
 
 
 if __name__ == "__main__":

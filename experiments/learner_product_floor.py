@@ -17,7 +17,6 @@ Usage: ``python experiments/learner_product_floor.py [--net quick|paper] [--roun
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
@@ -149,12 +148,9 @@ def main() -> None:
           f"{med['reference_products']:.2f} ({ref_flops / 1e9:.3f} GFLOP)")
     print(f"1.5x the reference needs {out['target_ms']:.2f} ms per update: the products alone "
           f"are {out['products_over_target']:.2f}x that")
-    path = Path(a.out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=2))
-    tmp.replace(path)
-    print(f"wrote {path}")
+    from uavmec.io import atomic_write_json
+
+    print(f"wrote {atomic_write_json(a.out, out)}")
 
 
 if __name__ == "__main__":
