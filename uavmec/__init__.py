@@ -34,8 +34,8 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
             float32 (:class:`~uavmec.env.two_hop.TwoHopAoIEnv`). Anything else raises
             :class:`~uavmec.env.ConfigError` naming ``obs_dtype``.
         rng: the env's generator, ``"torch"`` (default) or ``"splitmix64"`` (a counter-based
-            stream: same distributions, cheaper and parallel on the CPU, the same episodes
-            on every device; :class:`~uavmec.env.two_hop.TwoHopAoIEnv`).
+            stream: same distributions, cheaper and parallel on the CPU, the same random
+            numbers on every device; :class:`~uavmec.env.two_hop.TwoHopAoIEnv`).
         **env_overrides: keys of :class:`EnvConfig` (SPEC §14 names).
 
     Examples:

@@ -175,7 +175,7 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
             name; same values, the first step compiles).
         rng: the env's generator, ``"torch"`` (default) or ``"splitmix64"``
             (:func:`uavmec.make_env`'s key of that name: the same distributions from a
-            counter-based stream, the same episodes on every device).
+            counter-based stream, the same random numbers on every device).
         **env_overrides: :class:`EnvConfig` keys (SPEC §14 names), validated;
             a bad key or value raises :class:`~uavmec.env.config.ConfigError` naming it.
 

@@ -127,8 +127,8 @@ class TwoHopAoIEnv(EnvBase):
             ``"torch"`` (default; a ``torch.Generator`` on ``device``, what every recorded
             result used) or ``"splitmix64"`` (a counter-based SplitMix64 stream,
             :class:`~uavmec.env.action_sampler.CounterStream`: the same distributions,
-            ≈ 10× cheaper on the CPU and parallel, and the same episodes on every device
-            for a seed; the two give different episodes for one seed). Anything else
+            ≈ 10× cheaper on the CPU and parallel, and the same random numbers on every
+            device for a seed; the two give different episodes for one seed). Anything else
             raises :class:`ConfigError` naming ``rng``. :meth:`rand_action` draws from its
             own SplitMix64 stream either way.
 
