@@ -187,28 +187,39 @@ def measure_batched(batch: int, *, mode: str, device: str, seconds: float, repea
     return out
 
 
-def _alternated(steppers: dict, batch: int, *, seconds: float, repeats: int, slow: str,
-                fast: str, ratio_key: str, keep_windows: bool = False) -> dict:
-    """Windows of each stepper alternated in one process, ``repeats`` rounds: each one's
-    summary, and the speed-up of ``fast`` over ``slow`` per pair of windows and its median
-    (a ratio that load drift between two separate runs cannot fake, docs/performance.md)."""
+def _alternate(steppers: dict, batches: dict[str, int], *, seconds: float,
+               repeats: int) -> dict[str, list[dict]]:
+    """Windows of each stepper (``batches[name]`` envs) alternated in one process,
+    ``repeats`` rounds: every stepper's windows, in order."""
     wins: dict[str, list[dict]] = {name: [] for name in steppers}
     for _ in range(repeats):
         for name, step in steppers.items():
             wins[name] += _windows(step, seconds=seconds, repeats=1,
-                                   check_every=1 if batch >= 1024 else 10)
+                                   check_every=1 if batches[name] >= 1024 else 10)
+    return wins
+
+
+def _alternated(steppers: dict, batch: int, *, seconds: float, repeats: int, slow: str,
+                ratios: dict[str, str]) -> dict:
+    """Windows of each stepper alternated in one process, ``repeats`` rounds: each one's
+    summary, and the speed-up of each ``fast`` stepper (``ratios``: its name → the key of its
+    speed-up) over ``slow`` per pair of windows and its median (a ratio that load drift
+    between two separate runs cannot fake, docs/performance.md)."""
+    wins = _alternate(steppers, dict.fromkeys(steppers, batch), seconds=seconds,
+                      repeats=repeats)
     out = {name: _summary(w, batch) for name, w in wins.items()}
-    ratios = [(s["wall_s"] / s["steps"]) / (f["wall_s"] / f["steps"])
-              for s, f in zip(wins[slow], wins[fast])]
-    return {**out, f"{ratio_key}_per_pair": ratios, ratio_key: statistics.median(ratios),
-            **({"_windows": wins} if keep_windows else {})}
+    for fast, key in ratios.items():
+        pairs = [(s["wall_s"] / s["steps"]) / (f["wall_s"] / f["steps"])
+                 for s, f in zip(wins[slow], wins[fast])]
+        out.update({f"{key}_per_pair": pairs, key: statistics.median(pairs)})
+    return out
 
 
 def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
     """Eager and ``compile_slot`` in one process, windows alternated."""
     steppers = {mode: _batched_stepper(batch, mode=mode, device=device)[1] for mode in BATCHED}
     return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="eager",
-                       fast="compile_slot", ratio_key="compiled_over_eager")
+                       ratios={"compile_slot": "compiled_over_eager"})
 
 
 def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
@@ -220,7 +231,7 @@ def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) ->
                 "batch_last": _batched_stepper(batch, mode="compile_slot", device=device,
                                                batch_last_min_envs=1, slot="inductor")[1]}
     return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="batch_first",
-                       fast="batch_last", ratio_key="batch_last_over_batch_first")
+                       ratios={"batch_last": "batch_last_over_batch_first"})
 
 
 def measure_draws(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
@@ -228,14 +239,9 @@ def measure_draws(batch: int, *, device: str, seconds: float, repeats: int) -> d
     over ``torch`` per pair of windows and their medians."""
     steppers = {name: _batched_stepper(batch, mode="compile_slot", device=device, draw=name)[1]
                 for name in DRAWS}
-    out = _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="torch",
-                      fast="env", ratio_key="env_draw_over_torch_draw", keep_windows=True)
-    wins = out.pop("_windows")
-    ratios = [(s["wall_s"] / s["steps"]) / (f["wall_s"] / f["steps"])
-              for s, f in zip(wins["torch"], wins["splitmix64"])]
-    out["splitmix64_over_torch_draw_per_pair"] = ratios
-    out["splitmix64_over_torch_draw"] = statistics.median(ratios)
-    return out
+    return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="torch",
+                       ratios={"env": "env_draw_over_torch_draw",
+                               "splitmix64": "splitmix64_over_torch_draw"})
 
 
 def measure_ratio(batch: int, *, device: str, seconds: float, repeats: int,
@@ -246,11 +252,7 @@ def measure_ratio(batch: int, *, device: str, seconds: float, repeats: int,
     steppers = {"b1": _batched_stepper(1, mode="compile_slot", device=device, draw=draw)[1],
                 "big": _batched_stepper(batch, mode="compile_slot", device=device,
                                         draw=draw)[1]}
-    wins: dict[str, list[dict]] = {name: [] for name in steppers}
-    for _ in range(repeats):
-        for name, step in steppers.items():
-            wins[name] += _windows(step, seconds=seconds, repeats=1,
-                                   check_every=10 if name == "b1" else 1)
+    wins = _alternate(steppers, {"b1": 1, "big": batch}, seconds=seconds, repeats=repeats)
     one, big = _summary(wins["b1"], 1), _summary(wins["big"], batch)
     ratios = [(batch * b["steps"] / b["wall_s"]) / (o["steps"] / o["wall_s"])
               for o, b in zip(wins["b1"], wins["big"])]
@@ -263,7 +265,7 @@ def measure_slots(batch: int, *, device: str, seconds: float, repeats: int) -> d
     steppers = {name: _batched_stepper(batch, mode="compile_slot", device=device, slot=name)[1]
                 for name in ("kernel", "inductor")}
     return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="inductor",
-                       fast="kernel", ratio_key="kernel_over_inductor")
+                       ratios={"kernel": "kernel_over_inductor"})
 
 
 def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
@@ -309,45 +311,42 @@ def random_numbers_per_env_step(cfg) -> dict[str, int]:
     return {"slot": slot, "bench_actions": cfg.num_uavs * cfg.uav_action_dim + cfg.bs_action_dim}
 
 
+def _numbers_rate(draw, *, threads: int, numbers: int, seconds: float) -> dict:
+    """Numbers per second of ``draw()`` (``numbers`` per call), median of 5 windows."""
+    import torch
+
+    torch.set_num_threads(threads)
+    draw()
+    rates = []
+    for _ in range(5):
+        reps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds / 5:
+            draw()
+            reps += 1
+        rates.append(numbers * reps / (time.perf_counter() - t0))
+    return {"numbers": numbers, "threads": threads, "numbers_per_s": statistics.median(rates),
+            "loadavg": os.getloadavg()}
+
+
 def rng_rate(*, threads: int, numbers: int, seconds: float = 1.0) -> dict:
     """Measured ``torch.rand(numbers, generator=g)`` rate (torch's CPU generator, what the env
     and this benchmark draw with), numbers per second, median of 5 windows."""
     import torch
 
-    torch.set_num_threads(threads)
     gen = torch.Generator().manual_seed(0)
-    torch.rand(numbers, generator=gen)
-    rates = []
-    for _ in range(5):
-        reps, t0 = 0, time.perf_counter()
-        while time.perf_counter() - t0 < seconds / 5:
-            torch.rand(numbers, generator=gen)
-            reps += 1
-        rates.append(numbers * reps / (time.perf_counter() - t0))
-    return {"numbers": numbers, "threads": threads, "numbers_per_s": statistics.median(rates),
-            "loadavg": os.getloadavg()}
+    return _numbers_rate(lambda: torch.rand(numbers, generator=gen), threads=threads,
+                         numbers=numbers, seconds=seconds)
 
 
 def sampler_rate(*, threads: int, numbers: int, seconds: float = 1.0) -> dict:
-    """Measured rate of ``env.rand_action``'s sampler (:func:`uavmec.env.action_sampler.uniform`,
-    the C++ loop on the CPU), numbers per second, median of 5 windows."""
-    import torch
+    """Measured rate of ``env.rand_action``'s sampler (a
+    :class:`uavmec.env.action_sampler.CounterStream`, the C++ loop on the CPU), numbers per
+    second, median of 5 windows."""
+    from uavmec.env.action_sampler import ACTIONS, CounterStream
 
-    from uavmec.env import action_sampler
-
-    torch.set_num_threads(threads)
-    seed, offset = action_sampler.stream_seed(0), 0
-    action_sampler.uniform((numbers,), seed=seed, offset=offset)
-    rates = []
-    for _ in range(5):
-        reps, t0 = 0, time.perf_counter()
-        while time.perf_counter() - t0 < seconds / 5:
-            offset += numbers
-            action_sampler.uniform((numbers,), seed=seed, offset=offset)
-            reps += 1
-        rates.append(numbers * reps / (time.perf_counter() - t0))
-    return {"numbers": numbers, "threads": threads, "numbers_per_s": statistics.median(rates),
-            "loadavg": os.getloadavg()}
+    stream = CounterStream(0, ACTIONS)
+    return _numbers_rate(lambda: stream.rand((numbers,), low=-1.0, high=1.0), threads=threads,
+                         numbers=numbers, seconds=seconds)
 
 
 def copy_bandwidth(*, threads: int, sizes_mb: tuple[float, ...], seconds: float = 1.0) -> list[dict]:
@@ -415,9 +414,10 @@ def main() -> None:
     p.add_argument("--mode", default="eager", choices=MODES, help=argparse.SUPPRESS)
     p.add_argument("--draw", default="torch", choices=DRAWS, help=argparse.SUPPRESS)
     p.add_argument("--draws", nargs="+", default=list(DRAWS), choices=DRAWS,
-                   help="the fast mode's action draws, each a row: 'torch' (torch's generator, "
-                        "uniform_) and 'env' (env.rand_action, the counter-based sampler); "
-                        "eager rows always draw with torch")
+                   help="the fast mode's draws, each a row: 'torch' (the actions from torch's "
+                        "generator, uniform_), 'env' (env.rand_action, the counter-based "
+                        "sampler), 'splitmix64' (that, and make_env(rng='splitmix64')); eager "
+                        "rows always draw with torch")
     from uavmec.env.two_hop import OBS_DTYPES
 
     p.add_argument("--obs-dtype", default="float32", choices=tuple(OBS_DTYPES),

@@ -29,7 +29,11 @@ import torch
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "experiments"))
 
-PRODUCTS = ("aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm")
+PRODUCTS = {"aten::mm": torch.mm, "aten::addmm": torch.addmm, "aten::bmm": torch.bmm,
+            "aten::baddbmm": torch.baddbmm}
+"""The products recorded and replayed, by profiler name."""
+BIASED = ("aten::addmm", "aten::baddbmm")
+"""Those with a bias operand first (then the two factors, then the scalars beta, alpha)."""
 
 
 def recorded_products(learner, batch, updates: int) -> list[tuple[str, list, int]]:
@@ -48,24 +52,11 @@ def recorded_products(learner, batch, updates: int) -> list[tuple[str, list, int
 
 def replayer(rows: list[tuple[str, list, int]], updates: int):
     """A function that runs the recorded products of ``updates`` updates once."""
-    calls = []
+    calls, flops = [], 0
     for op, shapes, count in rows:
-        if op == "aten::mm":
-            args = (torch.randn(shapes[0]), torch.randn(shapes[1]))
-            fn = torch.mm
-        elif op == "aten::bmm":
-            args = (torch.randn(shapes[0]), torch.randn(shapes[1]))
-            fn = torch.bmm
-        elif op == "aten::addmm":
-            args = (torch.randn(shapes[0]), torch.randn(shapes[1]), torch.randn(shapes[2]))
-            fn = torch.addmm
-        else:
-            args = (torch.randn(shapes[0]), torch.randn(shapes[1]), torch.randn(shapes[2]))
-            fn = torch.baddbmm
-        calls.append((fn, args, count))
-    flops = 0
-    for op, shapes, count in rows:  # 2·(batch)·n·k·m per product
-        x, w = (shapes[1], shapes[2]) if op in ("aten::addmm", "aten::baddbmm") else shapes[:2]
+        tensors = shapes[:3] if op in BIASED else shapes[:2]
+        calls.append((PRODUCTS[op], tuple(torch.randn(s) for s in tensors), count))
+        x, w = tensors[-2:]  # 2·(batch)·n·k·m per product
         flops += 2 * count * (x[0] if len(x) == 3 else 1) * x[-2] * x[-1] * w[-1]
 
     def run():

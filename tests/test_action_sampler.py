@@ -139,7 +139,7 @@ def test_env_rand_action_rejects_other_batch():
 
 def test_cpu_without_the_kernel_gives_the_same_numbers(monkeypatch):
     want = sampler.uniform((5, 22), seed=sampler.stream_seed(2), offset=9)
-    monkeypatch.setattr(sampler, "_KERNEL", [None])  # as on a CPU where the build failed
+    monkeypatch.setattr(sampler, "_kernel", lambda: None)  # as on a CPU where the build failed
     assert torch.equal(sampler.uniform((5, 22), seed=sampler.stream_seed(2), offset=9), want)
 
 

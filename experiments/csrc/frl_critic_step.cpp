@@ -21,25 +21,29 @@ namespace {
 // instead of a TN one); 2 = width-1 output layers as elementwise products and sums
 int g_variant = 0;
 
+// one layer's pre-activation h·W + b ([n, N, in] -> [n, N, out])
+T linear(const T& h, const T& w, const T& b) {
+  if ((g_variant & 2) && w.size(2) == 1) return (h * w.transpose(1, 2)).sum(-1, true) + b;
+  return at::baddbmm(b, h, w);
+}
+
 // h[0] = x, h[i + 1] = layer i's output (ReLU'd but the last)
 Vec forward(const Vec& w, const Vec& b, const T& x) {
   Vec h{x};
   h.reserve(w.size() + 1);
   for (size_t i = 0; i < w.size(); ++i) {
-    T y = ((g_variant & 2) && w[i].size(2) == 1)
-              ? (h.back() * w[i].transpose(1, 2)).sum(-1, true) + b[i]
-              : at::baddbmm(b[i], h.back(), w[i]);
+    T y = linear(h.back(), w[i], b[i]);
     if (i + 1 < w.size()) y.relu_();
     h.push_back(std::move(y));
   }
   return h;
 }
 
+// the output alone, no activation kept (the targets)
 T out_only(const Vec& w, const Vec& b, const T& x) {
   T h = x;
   for (size_t i = 0; i < w.size(); ++i) {
-    h = ((g_variant & 2) && w[i].size(2) == 1) ? (h * w[i].transpose(1, 2)).sum(-1, true) + b[i]
-                                                : at::baddbmm(b[i], h, w[i]);
+    h = linear(h, w[i], b[i]);
     if (i + 1 < w.size()) h.relu_();
   }
   return h;

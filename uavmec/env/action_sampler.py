@@ -21,6 +21,9 @@ Used by :meth:`uavmec.env.two_hop.TwoHopAoIEnv.rand_action`, and, with
 
 from __future__ import annotations
 
+import functools
+import math
+
 import torch
 from torch import Tensor
 
@@ -44,15 +47,15 @@ ENV = 0x2545F4914F6CDD1D
 """The domain of the env's own stream (``rng="splitmix64"``): another start than the actions'."""
 
 
+def _signed(x: int) -> int:
+    """A 64-bit pattern in [0, 2⁶⁴) as the signed int64 torch and the C++ loop take."""
+    return x - (1 << 64) if x >= 1 << 63 else x
+
+
 def stream_seed(seed: int, domain: int = ACTIONS) -> int:
     """The stream's start for an env seed in a domain (mixed, so that nearby seeds, and the
     actions' and the env's streams of one seed, start far apart), as a signed int64."""
-    s = mix64(int(seed) ^ domain)
-    return s - (1 << 64) if s >= 1 << 63 else s
-
-
-def _signed(x: int) -> int:
-    return x - (1 << 64) if x >= 1 << 63 else x
+    return _signed(mix64(int(seed) ^ domain))
 
 
 def _shr(z: Tensor, k: int) -> Tensor:
@@ -64,10 +67,7 @@ def uniform_torch(shape: tuple[int, ...], *, seed: int, offset: int, low: float 
                   high: float = 1.0, device: torch.device | str = "cpu") -> Tensor:
     """Numbers ``offset, offset + 1, …`` of stream ``seed`` as float32 of ``shape`` (torch ops;
     int64 products wrap mod 2⁶⁴ on every torch device)."""
-    n = 1
-    for d in shape:
-        n *= int(d)
-    j = torch.arange(n, dtype=torch.int64, device=device) + (offset + 1)
+    j = torch.arange(math.prod(shape), dtype=torch.int64, device=device) + (offset + 1)
     z = j * _signed(GAMMA) + _signed(seed & MASK64)
     z = (z ^ _shr(z, 30)) * _signed(MIX1)
     z = (z ^ _shr(z, 27)) * _signed(MIX2)
@@ -76,8 +76,9 @@ def uniform_torch(shape: tuple[int, ...], *, seed: int, offset: int, low: float 
     return (u * (high - low) + low).reshape(shape)
 
 
+@functools.cache
 def _kernel():
-    """The C++ sampler, or ``None`` where the extension cannot be built here."""
+    """The C++ sampler, or ``None`` where the extension cannot be built here (looked up once)."""
     from uavmec.env.cpu_kernel import load_kernel, missing_toolchain
 
     if missing_toolchain() is not None:
@@ -88,9 +89,6 @@ def _kernel():
         return None
 
 
-_KERNEL: list = []
-
-
 def uniform(shape: tuple[int, ...], *, seed: int, offset: int, low: float = -1.0,
             high: float = 1.0, device: torch.device | str = "cpu") -> Tensor:
     """Numbers ``offset …`` of stream ``seed`` in ``[low, high)``, float32 of ``shape``: the C++
@@ -98,11 +96,10 @@ def uniform(shape: tuple[int, ...], *, seed: int, offset: int, low: float = -1.0
     if offset < 0:
         raise ValueError(f"offset must be >= 0, got {offset}")
     if device == "cpu" or torch.device(device).type == "cpu":
-        if not _KERNEL:
-            _KERNEL.append(_kernel())
-        if _KERNEL[0] is not None:
+        kernel = _kernel()
+        if kernel is not None:
             out = torch.empty(shape, dtype=torch.float32)
-            _KERNEL[0].uniform_(out, _signed(seed & MASK64), int(offset), float(low), float(high))
+            kernel.uniform_(out, _signed(seed & MASK64), int(offset), float(low), float(high))
             return out
     return uniform_torch(shape, seed=seed, offset=offset, low=low, high=high, device=device)
 

@@ -160,7 +160,6 @@ class TwoHopAoIEnv(EnvBase):
         self._bs_xy = (cfg.area_m / 2.0, cfg.area_m / 2.0)
         self._make_specs()
         self.rng = generator  # positions, tasks, fading (not rand_action's actions)
-        self.rng_name = rng
         if seed is None:
             seed = int(torch.randint(0, 2**31 - 1, (1,)).item())
         self._set_seed(seed)
@@ -236,6 +235,11 @@ class TwoHopAoIEnv(EnvBase):
         self.rng.manual_seed(int(seed))
         self._seed = int(seed)
         self._action_rng = CounterStream(int(seed), ACTIONS)  # rand_action's stream
+
+    @property
+    def rng_name(self) -> str:
+        """Which of :data:`RNGS` ``self.rng`` is."""
+        return "splitmix64" if isinstance(self.rng, CounterStream) else "torch"
 
     def rand_action(self, tensordict: TensorDictBase | None = None) -> TensorDictBase:
         """Uniform random actions over the action box [−1, 1), for every env of the batch.
