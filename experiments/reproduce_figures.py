@@ -4,6 +4,7 @@ Usage::
 
     python experiments/reproduce_figures.py profile=quick [n_jobs=2] [experiments=fig1_rewards,...]
         [aggregate_only=true] [results_dir=results] [figures_dir=figures] [docs=docs/results.md]
+        [force=true]                     # overwrite a page that names more records than found
         [<hydra override> ...]           # e.g. seed=0,1 or env.fading=false, passed to every sweep
 
 0. reads the profile's reproduction settings, ``conf/reproduce/<profile>.yaml``, when it
@@ -24,7 +25,9 @@ Usage::
 4. aggregates: ``<figures_dir>/<experiment>.png|pdf`` and the results page ``docs``.
 
 ``aggregate_only=true`` (``make figures``) trains nothing: it rebuilds every figure and
-table from the records found. Interrupting it (or a crash) loses nothing finished: run it
+table from the records found. Every run an experiment expects without a record is counted
+and named as missing; if an experiment would be drawn from fewer records than the existing
+results page names, nothing is written (``force=true`` overwrites). Interrupting it (or a crash) loses nothing finished: run it
 again and it resumes, an unfinished training run continuing from its checkpoint.
 """
 
@@ -42,7 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 OUTPUTS = {"results_dir": "results", "figures_dir": "figures", "docs": "docs/results.md"}
 """Output folders of a profile without ``conf/reproduce/<profile>.yaml`` (quick, paper)."""
 OPTIONS = {"profile": "quick", "n_jobs": "2", "experiments": "all", "aggregate_only": "false",
-           "results_dir": None, "figures_dir": None, "docs": None, "poll_s": "2"}
+           "results_dir": None, "figures_dir": None, "docs": None, "poll_s": "2",
+           "force": "false"}
 
 
 def override_key(line: str) -> str:
@@ -100,9 +104,9 @@ def parse(argv: list[str]) -> tuple[dict[str, str], list[str]]:
             opts[key] = value
         else:
             passthrough.append(a)
-    if opts["aggregate_only"].lower() not in ("true", "false"):
-        raise SystemExit(f"error: `aggregate_only` must be true or false, got "
-                         f"`{opts['aggregate_only']}`")
+    for flag in ("aggregate_only", "force"):
+        if opts[flag].lower() not in ("true", "false"):
+            raise SystemExit(f"error: `{flag}` must be true or false, got `{opts[flag]}`")
     if not opts["n_jobs"].lstrip("-").isdigit():
         raise SystemExit(f"error: `n_jobs` must be an integer, got `{opts['n_jobs']}`")
     return opts, passthrough
@@ -177,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     from tqdm.auto import tqdm
 
-    from uavmec.experiments.figures import EXPERIMENTS, NoRecords, aggregate
+    from uavmec.experiments.figures import (EXPERIMENTS, FewerRecords, NoRecords, aggregate,
+                                            missing_note)
     from uavmec.experiments.runs import ResultStore, expand_experiment
 
     names = list(EXPERIMENTS) if opts["experiments"] == "all" else opts["experiments"].split(",")
@@ -233,14 +238,16 @@ def main(argv: list[str] | None = None) -> int:
                         figures_dir=opts["figures_dir"], docs=opts["docs"] or None,
                         experiments=names,
                         meta={"wall_s": time.perf_counter() - t0, "computed": computed,
-                              "cached": len(cached), "command": _command(argv)})
-    except NoRecords as err:
+                              "cached": len(cached), "command": _command(argv)},
+                        expected={n: [(j.key, j.spec.label()) for j in js]
+                                  for n, js in plan.items()},
+                        force=opts["force"].lower() == "true")
+    except (NoRecords, FewerRecords) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
     for name, (png, _) in out["figures"].items():
-        miss = len(out["missing"][name])
-        print(f"{name}: {out['records'][name]} records"
-              f"{f', {miss} missing' if miss else ''} -> {_show(png)} (+ .pdf)")
+        print(f"{name}: {out['records'][name]} records{missing_note(out['missing'][name])} "
+              f"-> {_show(png)} (+ .pdf)")
     for name in out["skipped"]:
         print(f"{name}: 0 records, figure not written")
     if out["docs"]:

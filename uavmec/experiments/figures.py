@@ -37,7 +37,8 @@ from uavmec.experiments.runs import CONF_DIR, ROOT, ResultStore, resolve_path
 from uavmec.io import atomic_write_text
 
 __all__ = ["FigureSpec", "FIGURES", "EXPERIMENTS", "figure_records", "write_figure",
-           "results_page", "label_for", "aggregate", "NoRecords", "actor_presets",
+           "results_page", "label_for", "aggregate", "NoRecords", "FewerRecords", "page_counts",
+           "missing_note", "actor_presets",
            "machine_description", "main"]
 
 Paths = tuple[Path, Path]
@@ -177,9 +178,12 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
              f"* command: `{command}`",
              f"* profile: `{profile}` (index label `{label}`: name and hash of the resolved "
              "profile node)",
-             f"* written: {meta.get('date') or _dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC",
-             f"* machine: {meta.get('machine') or machine_description()}"]
-    if "wall_s" in meta:
+             f"* written: {meta.get('date') or _dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC"]
+    kept = meta.get("kept_lines") or {}
+    lines.append(kept.get("machine") or f"* machine: {meta.get('machine') or machine_description()}")
+    if kept.get("wall"):
+        lines.append(kept["wall"])
+    elif "wall_s" in meta:
         lines.append(f"* total wall time of this reproduction: {_minutes(float(meta['wall_s']))}"
                      f" ({meta.get('computed', '?')} runs computed now, "
                      f"{meta.get('cached', '?')} found in the cache)")
@@ -189,11 +193,17 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
               "* every point: mean over seeds ± 95 % Student-t half-width (n/a with one seed); "
               "the lower bound is SPEC §11's long-run bound, computed, not run", ""]
     lines += ["| experiment | runs | seeds | trained | missing |", "|---|---:|---:|---:|---:|"]
+    missing_all = meta.get("missing") or {}
     for e, recs in by_experiment.items():
-        missing = len((meta.get("missing") or {}).get(e, ()))
+        missing = len(missing_all.get(e, ()))
         lines.append(f"| {e} | {len(recs)} | {len({r.seed for r in recs})} | "
                      f"{sum(r.algo in ('frl', 'maddpg') for r in recs)} | {missing} |")
     lines.append("")
+    for e, miss in missing_all.items():
+        if miss:
+            names = ", ".join(f"`{m}`" for m in list(miss)[:MISSING_SHOWN])
+            more = f" and {len(miss) - MISSING_SHOWN} more" if len(miss) > MISSING_SHOWN else ""
+            lines += [f"Missing from {e} (expected by its sweep, no record): {names}{more}.", ""]
     head, sep, tail = page.partition("\n## ")  # the block goes before the first section
     block = "\n".join(lines)
     page = f"{head.rstrip()}\n\n{block}\n## {tail}" if sep else f"{page}\n{block}"
@@ -220,10 +230,56 @@ class NoRecords(UsageError):
     """Nothing to aggregate: the committed figures and results page are left as they are."""
 
 
+class FewerRecords(UsageError):
+    """The records found are fewer than the committed results page names: nothing written."""
+
+
+MISSING_SHOWN = 5
+"""How many missing runs the results page and the console name per experiment."""
+
+
+def page_counts(docs_path: Path) -> dict[str, int]:
+    """Records per experiment that an existing results page names (its ``| experiment | runs |``
+    table); empty when there is no page."""
+    try:
+        text = docs_path.read_text()
+    except OSError:
+        return {}
+    head = "| experiment | runs |"
+    if head not in text:
+        return {}
+    out = {}
+    for line in text.split(head, 1)[1].splitlines()[2:]:  # past the header's rest and |---|
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 2 or not cells[1].isdigit():
+            break
+        out[cells[0]] = int(cells[1])
+    return out
+
+
+def _provenance_lines(docs_path: Path) -> dict[str, str]:
+    """The ``machine`` and ``total wall time`` lines of an existing results page: they
+    describe the reproduction that computed its runs, so a rebuild that computes none keeps
+    them."""
+    try:
+        text = docs_path.read_text()
+    except OSError:
+        return {}
+    out = {}
+    for line in text.splitlines():
+        if line.startswith("* machine: "):
+            out.setdefault("machine", line)
+        elif line.startswith("* total wall time of this reproduction: "):
+            out.setdefault("wall", line)
+    return out
+
+
 def aggregate(*, label: str, results_dir: str | Path = "results",
               figures_dir: str | Path = "figures", docs: str | Path | None = "docs/results.md",
               experiments: Sequence[str] | None = None,
-              meta: Mapping[str, Any] | None = None) -> dict[str, Any]:
+              meta: Mapping[str, Any] | None = None,
+              expected: Mapping[str, Sequence[tuple[str, str]]] | None = None,
+              force: bool = False) -> dict[str, Any]:
     """Write the figure (PNG + PDF) of every experiment that has records and, if ``docs``,
     the results page.
 
@@ -233,19 +289,48 @@ def aggregate(*, label: str, results_dir: str | Path = "results",
     :class:`NoRecords` is raised, so a fresh clone cannot blank the committed
     ``figures/`` and ``docs/results.md``.
 
+    ``expected`` (``{experiment: [(key, label), ...]}``, the jobs its sweep would run) makes
+    the figures from exactly those runs and counts every expected run without a record as
+    missing, by label; without it, the runs come from the experiment's index.
+
+    With ``docs``, an existing results page is a floor: if an experiment would be drawn from
+    fewer records than the page names, nothing is written and :class:`FewerRecords` says
+    what would have been lost, unless ``force``.
+
     Returns ``{"figures": {experiment: (png, pdf)}, "records": {experiment: n},
-    "missing": {experiment: [keys]}, "notes": {experiment: [warnings]}, "skipped":
+    "missing": {experiment: [labels or keys]}, "notes": {experiment: [warnings]}, "skipped":
     [experiments], "docs": path}``.
     """
     store = ResultStore(Path(results_dir))
     names = list(experiments or EXPERIMENTS)
     by_exp, missing, paths, notes = {}, {}, {}, {}
     for e in names:
-        by_exp[e], missing[e] = figure_records(store, label, e)
+        if expected is not None and e in expected:
+            want = dict(expected[e])
+            found, absent = store.records(list(want))
+            by_exp[e], missing[e] = found, [want[k] for k in absent]
+        else:
+            by_exp[e], missing[e] = figure_records(store, label, e)
     if not any(by_exp.values()):
         raise NoRecords(f"no run records for profile `{label}` under {_show(store.root)} "
                         f"(index/{label}/…): nothing written, figures and docs left as they "
                         "are; run the sweeps first (make reproduce-figures)")
+    if docs and not force:
+        before = page_counts(resolve_path(docs))
+        lost = [(e, len(by_exp[e]), before[e]) for e in names
+                if e in before and len(by_exp[e]) < before[e]]
+        if lost:
+            detail = "; ".join(
+                f"{e}: {n} records against {b}"
+                + (f" (missing: {', '.join(map(str, missing[e][:MISSING_SHOWN]))}"
+                   f"{', …' if len(missing[e]) > MISSING_SHOWN else ''})" if missing[e] else "")
+                for e, n, b in lost)
+            raise FewerRecords(
+                f"{_show(resolve_path(docs))} names more records than were found — {detail}: "
+                "nothing written, figures and page left as they are (force=true overwrites)")
+    meta = dict(meta or {})
+    if docs and not meta.get("computed"):
+        meta.setdefault("kept_lines", _provenance_lines(resolve_path(docs)))
     skipped = [e for e in names if not by_exp[e]]
     for e in names:
         if by_exp[e]:
@@ -257,16 +342,24 @@ def aggregate(*, label: str, results_dir: str | Path = "results",
     if docs:
         docs_path = resolve_path(docs)
         page = results_page(by_exp, label=label, figure_paths=paths, docs_path=docs_path,
-                            meta={**dict(meta or {}), "missing": missing}, notes=notes)
+                            meta={**meta, "missing": missing}, notes=notes)
         out["docs"] = atomic_write_text(docs_path, page)
     return out
+
+
+def missing_note(missing: Sequence[str]) -> str:
+    """``", 3 missing: a, b, c"`` for the console (the first :data:`MISSING_SHOWN`), or ``""``."""
+    if not missing:
+        return ""
+    names = ", ".join(map(str, missing[:MISSING_SHOWN]))
+    return f", {len(missing)} missing: {names}{', …' if len(missing) > MISSING_SHOWN else ''}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m uavmec.experiments.figures profile=quick [profile.<key>=…] [figures_dir=…]
     [docs=…] [results_dir=…] [experiments=a,b]``."""
     args = {"profile": "quick", "results_dir": "results", "figures_dir": "figures",
-            "docs": "docs/results.md", "experiments": "all"}
+            "docs": "docs/results.md", "experiments": "all", "force": "false"}
     profile_overrides = []
     for a in (sys.argv[1:] if argv is None else argv):
         k, eq, v = a.partition("=")
@@ -284,15 +377,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: unknown experiment `{bad[0]}`; choices: {', '.join(EXPERIMENTS)}",
               file=sys.stderr)
         return 2
+    from uavmec.experiments.runs import expand_experiment
+
+    plan = {e: expand_experiment(e, [f"profile={args['profile']}", *profile_overrides])
+            for e in exps or EXPERIMENTS}
     try:
         out = aggregate(label=label_for(args["profile"], profile_overrides),
                         results_dir=args["results_dir"], figures_dir=args["figures_dir"],
-                        docs=args["docs"] or None, experiments=exps)
-    except NoRecords as err:
+                        docs=args["docs"] or None, experiments=exps,
+                        expected={e: [(j.key, j.spec.label()) for j in js]
+                                  for e, js in plan.items()},
+                        force=args["force"].lower() == "true")
+    except (NoRecords, FewerRecords) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     for e, (png, _) in out["figures"].items():
-        print(f"{e}: {out['records'][e]} records -> {_show(png)} (+ .pdf)")
+        print(f"{e}: {out['records'][e]} records{missing_note(out['missing'][e])} "
+              f"-> {_show(png)} (+ .pdf)")
     for e in out["skipped"]:
         print(f"{e}: 0 records, figure not written")
     if out["docs"]:

@@ -15,7 +15,8 @@ hex digits of the SHA-256 of the canonical JSON of what determines the result:
 The experiment name, output folders, ``device``, ``threads`` and the logger are
 not part of the key, so identical runs requested by several figures run once.
 Numbers are canonicalised (``200`` and ``200.0`` hash alike) and ``env=ofdma``
-hashes like ``env.noma_users=1``.
+hashes like ``env.noma_users=1``. An option added later hashes, at its neutral value, as if
+it did not exist (:mod:`uavmec.experiments.keys`), so adding one orphans no record.
 
 Layout under ``results_dir`` (default ``results/`` at the repository root)::
 
@@ -49,6 +50,7 @@ from omegaconf import DictConfig, OmegaConf
 from uavmec.analysis.results import RunRecord, make_record
 from uavmec.cli import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
+from uavmec.experiments.keys import stable_section
 from uavmec.io import atomic_write_json, atomic_write_text, canonical
 
 __all__ = [
@@ -131,11 +133,12 @@ class RunSpec:
 
     def payload(self) -> dict[str, Any]:
         """The hashed content."""
-        out: dict[str, Any] = {"v": KEY_VERSION, "algo": self.algo_config,
-                               "env": self.env.to_dict(), "seed": self.seed,
-                               "eval_seed_offset": self.eval_seed_offset}
+        out: dict[str, Any] = {"v": KEY_VERSION,
+                               "algo": stable_section("algo", self.algo_config),
+                               "env": stable_section("env", self.env.to_dict()),
+                               "seed": self.seed, "eval_seed_offset": self.eval_seed_offset}
         if self.learned:
-            out["profile"] = self.profile
+            out["profile"] = stable_section("profile", self.profile)
         else:
             out["eval_episodes"] = self.eval_episodes
         return canonical(out)
@@ -161,7 +164,7 @@ def profile_label(profile: Mapping[str, Any]) -> str:
     """``<name>-<8 hex of the resolved profile node>``, e.g. ``quick-3f09a1c2``: the index
     label, so that a figure never mixes runs of different training budgets (an edited
     ``conf/profile/quick.yaml`` or a ``profile.*`` override gives a new label)."""
-    return f"{profile.get('name', 'custom')}-{_digest(profile, 8)}"
+    return f"{profile.get('name', 'custom')}-{_digest(stable_section('profile', profile), 8)}"
 
 
 def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:

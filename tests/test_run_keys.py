@@ -1,0 +1,153 @@
+"""Run keys survive adding an option; `make figures` counts and names what it misses and never
+overwrites a page built from more records (issue: the committed learned records orphaned)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from test_experiments import TINY, load_reproduce, synthetic
+from uavmec.experiments import figures as XF
+from uavmec.experiments import keys as K
+from uavmec.experiments import runs as R
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cfg(conf: Path, results: Path, *extra: str):
+    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+        return compose("sweep", overrides=[*TINY, f"results_dir={results}",
+                                           "experiment_name=before", *extra])
+
+
+LEARNED_TINY = ("algo=frl", "profile.iterations=2", "profile.warmup_iters=1",
+                "profile.updates_per_iter=1", "profile.num_envs=2", "profile.checkpoint_every=1")
+
+
+def test_a_new_option_at_its_neutral_value_keeps_the_records_of_a_smoke_sweep(tmp_path,
+                                                                              monkeypatch):
+    conf, results = tmp_path / "conf", tmp_path / "results"
+    shutil.copytree(ROOT / "conf", conf)
+    before = {name: R.run_job(_cfg(conf, results, *over))
+              for name, over in (("greedy", ("algo=greedy",)), ("frl", LEARNED_TINY))}
+    assert {b["status"] for b in before.values()} == {"ran"}
+    # a new option whose default reproduces the old behaviour, added to the algo's YAML
+    path = conf / "algo" / "frl.yaml"
+    path.write_text(path.read_text() + "\nnew_trick: false   # added later\n")
+    new = R.spec_from_cfg(_cfg(conf, results, *LEARNED_TINY))
+    assert new.algo_config["new_trick"] is False
+    assert K.unknown_options("algo", new.algo_config) == ["new_trick"]  # the schema test's catch
+    assert new.key != before["frl"]["key"]  # unregistered, it would orphan the record
+    monkeypatch.setitem(K.ADDED_OPTIONS, "algo.new_trick", False)
+    assert K.unknown_options("algo", new.algo_config) == []
+    again = {name: R.run_job(_cfg(conf, results, *over))
+             for name, over in (("greedy", ("algo=greedy",)), ("frl", LEARNED_TINY))}
+    for name in before:  # the records made before are found: nothing re-runs
+        assert again[name]["status"] == "cached" and again[name]["key"] == before[name]["key"]
+        assert again[name]["aoi_bs"] == before[name]["aoi_bs"]
+    # at any other value the option is hashed: a different run, a different key
+    other = R.spec_from_cfg(_cfg(conf, results, *LEARNED_TINY, "algo.new_trick=true"))
+    assert other.key != before["frl"]["key"]
+    assert not R.ResultStore(results).is_done(other.key)
+    # a removed option is put back at the value the code now behaves as
+    monkeypatch.setitem(K.REMOVED_OPTIONS, "algo.twin_global", True)
+    spec = R.spec_from_cfg(_cfg(conf, results, *LEARNED_TINY))
+    assert K.stable_section("algo", {k: v for k, v in spec.algo_config.items()
+                                     if k != "twin_global"}) == K.stable_section(
+        "algo", spec.algo_config)
+
+
+def test_nested_and_typed_neutral_values(monkeypatch):
+    monkeypatch.setitem(K.ADDED_OPTIONS, "profile.learning.new_key", 0)
+    node = {"name": "quick", "learning": {"gamma": 0.95, "new_key": 0}}
+    assert K.stable_section("profile", node) == {"name": "quick", "learning": {"gamma": 0.95}}
+    assert node["learning"]["new_key"] == 0  # the caller's node is not changed
+    # False is not 0: a bool option at 0 is not its neutral False, and the reverse
+    assert K.stable_section("profile", {"learning": {"new_key": False}}) == {
+        "learning": {"new_key": False}}
+
+
+@pytest.mark.parametrize("profile", ["smoke", "quick", "paper"])
+def test_every_option_of_every_config_has_a_key_rule(profile):
+    """A new option must get a neutral value in uavmec/experiments/keys.py (ADDED_OPTIONS)
+    before it is hashed, or every committed record would be orphaned silently."""
+    algos = [*R.LEARNED_ALGOS, *R.HEURISTIC_ALGOS, *R.PRIOR_ALGOS]
+    for algo in algos:
+        spec = R.expand([f"algo={algo}", f"profile={profile}"])[0].spec
+        for section, node in (("algo", spec.algo_config), ("profile", spec.profile),
+                              ("env", spec.env.to_dict())):
+            assert K.unknown_options(section, node) == [], (
+                f"{section} options without a key rule: add each to ADDED_OPTIONS in "
+                "uavmec/experiments/keys.py with the value that reproduces the behaviour "
+                "before it existed (or bump KEY_VERSION on purpose)")
+
+
+def test_committed_records_cover_the_quick_plan():
+    """What a fresh clone's `make figures` needs: every run the quick plan expects has its
+    committed record under results/records/ (no learned record orphaned by a key change)."""
+    store = R.ResultStore(ROOT / "results")
+    plan = {j.key: j for n in XF.EXPERIMENTS
+            for j in R.expand_experiment(n, ["profile=quick"])}
+    missing = sorted(j.spec.label() for k, j in plan.items() if not store.is_done(k))
+    assert not missing, f"{len(missing)} expected runs without a committed record: {missing[:5]}"
+
+
+def _page_setup(tmp_path: Path):
+    plan = R.expand_experiment("fig1_rewards", ["profile=quick"])
+    store = R.ResultStore(tmp_path / "results")
+    for j in plan:
+        store.save(j.key, synthetic(j))
+    figs, docs = tmp_path / "figs", tmp_path / "results.md"
+    args = ["profile=quick", "aggregate_only=true", "experiments=fig1_rewards",
+            f"results_dir={store.root}", f"figures_dir={figs}", f"docs={docs}"]
+    return plan, store, figs, docs, args
+
+
+def test_a_removed_record_is_named_missing_and_the_page_is_kept(tmp_path, capsys):
+    plan, store, figs, docs, args = _page_setup(tmp_path)
+    mod = load_reproduce()
+    assert mod.main(args) == 0
+    assert XF.page_counts(docs) == {"fig1_rewards": len(plan)}
+    page, png = docs.read_bytes(), (figs / "fig1_rewards.png").read_bytes()
+    gone = next(j for j in plan if j.spec.algo == "frl" and j.spec.seed == 1)
+    store.record_path(gone.key).unlink()
+    capsys.readouterr()
+    assert mod.main(args) == 1
+    err = capsys.readouterr().err
+    assert f"fig1_rewards: {len(plan) - 1} records against {len(plan)}" in err
+    assert gone.spec.label() in err and "force=true" in err
+    assert docs.read_bytes() == page and (figs / "fig1_rewards.png").read_bytes() == png
+    # asked to, it writes, and the page counts and names the missing run
+    assert mod.main([*args, "force=true"]) == 0
+    out, text = capsys.readouterr().out, docs.read_text()
+    assert f"fig1_rewards: {len(plan) - 1} records, 1 missing: {gone.spec.label()}" in out
+    assert f"| fig1_rewards | {len(plan) - 1} | 3 | 5 | 1 |" in text
+    assert f"Missing from fig1_rewards (expected by its sweep, no record): `{gone.spec.label()}`" \
+        in text
+
+
+def test_rebuild_from_the_same_records_changes_only_date_and_command(tmp_path):
+    plan, store, figs, docs, args = _page_setup(tmp_path)
+    mod = load_reproduce()
+    assert mod.main(args) == 0
+    first, png = docs.read_text().splitlines(), (figs / "fig1_rewards.png").read_bytes()
+    assert mod.main([*args, "n_jobs=1"]) == 0
+    second = docs.read_text().splitlines()
+    changed = [(a, b) for a, b in zip(first, second) if a != b]
+    assert len(first) == len(second)
+    assert all(a.startswith(("* command:", "* written:")) for a, _ in changed), changed
+    assert (figs / "fig1_rewards.png").read_bytes() == png  # PNGs are byte-stable
+
+
+def test_page_counts_reads_the_table(tmp_path):
+    page = tmp_path / "r.md"
+    assert XF.page_counts(page) == {}
+    page.write_text("# R\n\n| experiment | runs | seeds | trained | missing |\n"
+                    "|---|---:|---:|---:|---:|\n| a | 12 | 3 | 6 | 0 |\n| b | 7 | 3 | 0 | 2 |\n\n"
+                    "| other | 1 |\n")
+    assert XF.page_counts(page) == {"a": 12, "b": 7}
+    assert json.dumps(XF.page_counts(page))  # plain ints
