@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 PROFILE ?= quick
 TORCH_VERSION := 2.13.0
 
-.PHONY: setup test test-slow test-cluster train evaluate bench reproduce-figures figures clean
+.PHONY: setup test test-slow test-cluster train evaluate bench reproduce-figures figures check-records clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PY_BOOT) -m venv $(VENV)
@@ -47,6 +47,12 @@ reproduce-figures: $(STAMP)
 # every figure and table again from the records found, without training
 figures: $(STAMP)
 	WANDB_MODE=disabled $(PY) experiments/reproduce_figures.py profile=$(PROFILE) aggregate_only=true
+
+# re-run the canary set (uavmec/experiments/canary.py) and compare with the committed records:
+# to the digit on a machine class that has a reference, within the stated tolerance elsewhere.
+# SLOW=1 adds the quick FRL training of `make train`; RECORD=1 stores this machine's references.
+check-records: $(STAMP)
+	WANDB_MODE=disabled $(PY) -m uavmec.experiments.canary slow=$(if $(SLOW),true,false) record=$(if $(RECORD),true,false)
 
 clean:
 	rm -rf outputs multirun figures/.cache

@@ -30,6 +30,7 @@ from uavmec.config_check import check_device, check_int
 from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_write_json
 from uavmec.policies import HEURISTICS, make_heuristic
+from uavmec.provenance import provenance
 from uavmec.run_dirs import claim_run_dir, fresh_dir
 
 DEFAULT_EPISODES = 16
@@ -104,7 +105,8 @@ def main(cfg: DictConfig) -> dict:
     kind = f"checkpoint-{facts['algo']}" if "algo" in facts else str(cfg.policy)
     label = f"{kind}-seed{facts['seed']}"
     out_dir = out_dir or fresh_dir("outputs/evaluate", label)
-    metrics = dict(result, **summary, env=env_cfg.to_dict(), wall_s=time.perf_counter() - t0)
+    metrics = dict(result, **summary, env=env_cfg.to_dict(), wall_s=time.perf_counter() - t0,
+                   provenance=provenance(device))
     atomic_write_json(Path(out_dir) / "metrics.json", metrics)
     print_last_line(summary)
     return summary

@@ -26,6 +26,7 @@ from uavmec.config_check import check_bool, check_device, check_int, check_logge
 from uavmec.evaluation import evaluate_policy
 from uavmec.io import atomic_write_text
 from uavmec.policies import make_heuristic
+from uavmec.provenance import provenance
 from uavmec.analysis.overhead import overhead_bits
 from uavmec.run_dirs import claim_run_dir, default_run_dir, run_config
 from uavmec.training.loop import (Profile, resolve_learning, train, training_env_config,
@@ -96,6 +97,7 @@ def main(cfg: DictConfig) -> dict:
         "frames_per_s": out["frames"] / max(out["wall_s"], 1e-9),
         "updates_per_s": learner.critic_updates / max(out["wall_s"], 1e-9),
         "eval_seed": out["eval_seed"], "eval_episodes": profile.eval_episodes,
+        "provenance": provenance(device),
     }
     write_metrics(run_dir, metrics)
     from uavmec.plotting.learning_curves import plot_learning_curve

@@ -52,6 +52,7 @@ from uavmec.cli import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
 from uavmec.experiments.keys import stable_section
 from uavmec.io import atomic_write_json, atomic_write_text, canonical
+from uavmec.provenance import code_version, provenance
 
 __all__ = [
     "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "PRIOR_ALGOS", "KEY_VERSION",
@@ -337,23 +338,6 @@ def expand_experiment(name: str, overrides: Sequence[str] = (), *,
 
 
 # ----------------------------------------------------------------------------- one job
-def code_version(root: str | os.PathLike = ROOT) -> str:
-    """The commit the code runs at: ``git rev-parse HEAD`` of ``root``, with ``+dirty``
-    when tracked files differ from it; ``unknown`` outside a git checkout."""
-    import subprocess
-
-    def git(*args: str) -> str:
-        return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
-                              timeout=30, check=True).stdout.strip()
-
-    try:
-        head = git("rev-parse", "HEAD")
-        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return f"{head}+dirty" if dirty else head
-
-
 def _compact_trajectory(tr: Mapping[str, Any] | None, digits: int = 3) -> dict[str, Any] | None:
     """The trajectory with positions rounded to ``digits`` decimals (mm): committed records
     stay small, and nothing drawn or computed from them changes."""
@@ -482,6 +466,8 @@ def run_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None) -> dict[
         rec = _heuristic_record(spec, cfg, experiment)
     rec.extra["job_wall_s"] = time.perf_counter() - t0
     rec.extra["commit"] = code_version()
+    rec.extra["provenance"] = provenance(str(cfg.get("device", "cpu")),
+                                         commit=rec.extra["commit"])
     store.save(key, rec)
     store.add_to_index(spec.profile_name, experiment, key, info)
     if spec.learned and not bool(cfg.get("keep_checkpoints", False)):
