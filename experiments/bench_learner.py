@@ -18,9 +18,15 @@ Usage::
         [--json] [--breakdown U] [--reference] [--compile] [--out results/bench_learner.json]
 
 ``--reference`` (FRL, ``--learning default``) also times the plain-PyTorch FRL update of
-``experiments/reference_learner.py`` on the same batch, from the same weights, in the same
-run, interleaved with the learner (``--repeats`` rounds of each, the median kept), and adds
-``reference_updates_per_s`` and ``speedup`` (learner / reference) to the row.
+``tests/reference_learner.py`` on the same batch, from the same weights, in the same run,
+interleaved with the learner (``--repeats`` rounds of each, the median kept), and adds
+``reference_updates_per_s`` and ``speedup`` (learner / reference) to the row. That module is
+the test oracle of ``tests/test_reference_learner.py``, loaded by path: the baseline timed is
+the implementation the tests check, and the package does not ship it.
+
+The committed records: ``results/bench_learner.json`` (the command without options) and
+``results/bench_learner_reference.json`` (``--algo frl --net quick --reference --seconds 60
+--repeats 10 --out results/bench_learner_reference.json``); a new run overwrites them.
 
 ``--compile`` times the learner with ``compile_update=True`` (both losses through
 ``torch.compile``; compiled during the warm-up, which is not timed).
@@ -149,12 +155,12 @@ def measure(learner: Any, batch: Any, seconds: float) -> float:
 
 
 def reference_for(learner: Any) -> Any:
-    """The plain-PyTorch FRL update (``experiments/reference_learner.py``) from ``learner``'s
-    weights and schedule."""
+    """The plain-PyTorch FRL update (``tests/reference_learner.py``, the test oracle) from
+    ``learner``'s weights and schedule."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("reference_learner",
-                                                  ROOT / "experiments" / "reference_learner.py")
+                                                  ROOT / "tests" / "reference_learner.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     fed = learner.federation

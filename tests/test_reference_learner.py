@@ -1,6 +1,6 @@
 """The FRL learner against an independent plain-PyTorch implementation of the same math.
 
-``experiments/reference_learner.py`` computes FRL's losses on plain stacked tensors
+``tests/reference_learner.py`` computes FRL's losses on plain stacked tensors
 (``baddbmm``, no TensorDict, no TorchRL); on one batch and the same weights both
 must give the same losses and the same gradients to 1e-5, and the same weights
 after updates that include actor steps, soft updates and federation rounds.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from test_experiments import load_script
+import reference_learner
 from uavmec.env.config import EnvConfig
 from uavmec.objectives.common import fake_batch
 from uavmec.training.learner import make_learner
@@ -23,7 +23,7 @@ TOL = {"rtol": 1e-5, "atol": 1e-5}
 
 @pytest.fixture(scope="module")
 def ref_mod():
-    return load_script("reference_learner")
+    return reference_learner
 
 
 def _setup(ref_mod, **hyper):

@@ -1,4 +1,4 @@
-"""A plain-PyTorch FRL update: the speed baseline of ``bench_learner.py`` and a test oracle.
+"""A plain-PyTorch FRL update: a test oracle and the speed baseline of ``bench_learner.py``.
 
 The same math as :class:`uavmec.training.learner.Learner` around
 :class:`uavmec.objectives.FRLLoss` with ``make_learner("frl", ...)``'s defaults
@@ -18,7 +18,8 @@ It has no TensorDict inside, no reward centring, n-step returns, priors, gradien
 clipping or other SPEC §10b options: it is a reference for the default learner only.
 :meth:`ReferenceFRL.from_loss` copies the weights of an ``FRLLoss``, so the two can
 be compared on one batch (``tests/test_reference_learner.py``: losses and gradients
-agree to 1e-5).
+agree to 1e-5). ``experiments/bench_learner.py --reference`` times this same module (loaded
+from ``tests/`` by path), so the baseline it measures is the one these tests check.
 """
 
 from __future__ import annotations
