@@ -151,3 +151,33 @@ def test_page_counts_reads_the_table(tmp_path):
                     "| other | 1 |\n")
     assert XF.page_counts(page) == {"a": 12, "b": 7}
     assert json.dumps(XF.page_counts(page))  # plain ints
+
+
+def test_every_learned_record_states_every_option_it_ran():
+    """A reader of results/records/*.json sees what ran, e.g. FRL without its local critics
+    in the quick profile (the algo node's nulls resolved)."""
+    from uavmec.training.learner import _DEFAULTS
+
+    store = R.ResultStore(ROOT / "results")
+    learned = [j for n in XF.EXPERIMENTS for j in R.expand_experiment(n, ["profile=quick"])
+               if j.spec.learned]
+    assert learned
+    for job in {j.key: j for j in learned}.values():
+        options = store.load(job.key).extra["options"]
+        want = (set(_DEFAULTS[job.spec.algo]) - {"device", "seed"}) | {
+            "name", "uav_reward", "shaping", "shaping_scale"}
+        assert set(options) == want, job.spec.label()
+        assert options["name"] == job.spec.algo
+        if job.spec.algo == "frl":
+            assert options["use_local_critics"] is False  # the quick profile's choice, stated
+        assert options["prior"] == ("greedy" if job.spec.policy.endswith("+prior") else "none")
+
+
+def test_a_new_training_record_states_its_options(tmp_path):
+    from test_experiments import tiny_cfg
+
+    out = R.run_job(tiny_cfg(tmp_path, *LEARNED_TINY, "algo.n_step=2"))
+    options = R.ResultStore(tmp_path).load(out["key"]).extra["options"]
+    assert options["n_step"] == 2 and options["use_local_critics"] is True  # smoke: paper's
+    assert options["policy_delay"] == 2 and options["tau"] == 0.01
+    assert None not in (options[k] for k in ("gamma", "actor_lr", "critic_arch", "prior"))

@@ -82,7 +82,7 @@ def main(cfg: DictConfig) -> dict:
         summary[f"{name}_aoi_bs"] = res["aoi_bs"]
     metrics = {
         **summary,
-        "env": env_cfg.to_dict(), "algo_config": algo,
+        "env": env_cfg.to_dict(), "algo_config": algo, "options": out["options"],
         "profile_config": OmegaConf.to_container(cfg.profile, resolve=True),
         "train_rewards": out["history"]["train_rewards"],
         "eval_history": out["history"]["eval"],

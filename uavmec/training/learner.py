@@ -379,6 +379,22 @@ def common_init_(params: TensorDictBase) -> TensorDictBase:
     return params
 
 
+def resolved_options(algo: str, **hyper: Any) -> dict[str, Any]:
+    """Every option :func:`make_learner` ``(algo, **hyper)`` runs with: ``algo``'s defaults
+    (:data:`_DEFAULTS`) with ``hyper`` on top, unknown keys refused by name; ``learn`` a tuple.
+    What a record states as the options a run ran (``"options"``: no null left)."""
+    if algo not in _DEFAULTS:
+        raise ValueError(f"unknown algo {algo!r}; choices: {', '.join(ALGOS)}")
+    unknown = sorted(set(hyper) - set(_DEFAULTS[algo]))
+    if unknown:
+        raise ValueError(f"unknown hyper-parameter {unknown[0]!r} for algo {algo!r}; "
+                         f"valid: {', '.join(sorted(_DEFAULTS[algo]))}")
+    hp = {**_DEFAULTS[algo], **hyper}
+    if isinstance(hp["learn"], (list, tuple)):
+        hp["learn"] = tuple(str(x) for x in hp["learn"])
+    return hp
+
+
 def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Mapping[str, Any],
                  **hyper: Any) -> Learner:
     """Build fresh networks, the loss and a :class:`Learner` for ``algo`` ∈ {"frl", "maddpg"}.
@@ -391,15 +407,7 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
             federation; ``seed`` makes the network initialisation reproducible
             without touching the global RNG. Unknown keys are refused by name.
     """
-    if algo not in _DEFAULTS:
-        raise ValueError(f"unknown algo {algo!r}; choices: {', '.join(ALGOS)}")
-    unknown = sorted(set(hyper) - set(_DEFAULTS[algo]))
-    if unknown:
-        raise ValueError(f"unknown hyper-parameter {unknown[0]!r} for algo {algo!r}; "
-                         f"valid: {', '.join(sorted(_DEFAULTS[algo]))}")
-    hp = {**_DEFAULTS[algo], **hyper}
-    if isinstance(hp["learn"], (list, tuple)):
-        hp["learn"] = tuple(str(x) for x in hp["learn"])
+    hp = resolved_options(algo, **hyper)
     for key in ("n_step",):
         if isinstance(hp[key], bool) or not isinstance(hp[key], int) or hp[key] < 1:
             raise ValueError(f"{key} must be an integer ≥ 1, got {hp[key]!r}")

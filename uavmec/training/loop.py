@@ -95,6 +95,25 @@ def learner_keywords(algo: Mapping[str, Any]) -> tuple[str | None, dict[str, Any
     return keywords.pop("name", None), keywords
 
 
+def run_options(name: str, keywords: Mapping[str, Any], env_cfg: EnvConfig,
+                profile: "Profile") -> dict[str, Any]:
+    """Every option a training run ran with, resolved (no ``null``: the learner's defaults
+    filled in), as records and ``metrics.json`` state it: the algorithm's options
+    (:func:`~uavmec.training.learner.resolved_options`), the profile's τ, and the training
+    env's reward and shaping (``uav_reward``, ``shaping``, ``shaping_scale``)."""
+    from uavmec.training.learner import resolved_options
+
+    hp = resolved_options(name, **{k: v for k, v in keywords.items()
+                                   if k not in ("device", "seed")})
+    hp.pop("device", None)
+    hp.pop("seed", None)
+    hp["tau"] = float(profile.tau)
+    if isinstance(hp.get("learn"), tuple):
+        hp["learn"] = list(hp["learn"])
+    env = {k: getattr(env_cfg, k) for k in LEARNER_ENV_KEYS}
+    return {"name": name, **dict(sorted({**hp, **env}.items()))}
+
+
 def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
     """``algo`` with every ``null`` learning option filled from the profile.
 
@@ -338,6 +357,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     except ValueError as err:
         raise UsageError(f"algo/profile: {err}") from None
     torch.manual_seed(seed)
+    options = run_options(name, algo, env_cfg, profile)
 
     history: dict[str, Any] = {"train_rewards": [], "eval": [], "losses": []}
     start_iter, frames, wall_before = 0, 0, 0.0
@@ -489,7 +509,8 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                                 seed=eval_seed, device=device, keep_trajectory=True,
                                 prior=learner.prior)
     return {"history": history, "final": final, "learner": learner, "wall_s": wall,
-            "frames": frames, "eval_seed": eval_seed, "prefill_frames": prefill_frames}
+            "frames": frames, "eval_seed": eval_seed, "prefill_frames": prefill_frames,
+            "options": options}
 
 
 def write_metrics(run_dir: str | Path, metrics: Mapping[str, Any]) -> Path:
