@@ -222,10 +222,9 @@ class TwoGroupLoss(LossModule):
         Runs the ``TensorDictModule``'s inner module on the tensors directly (no
         TensorDict is built per call). The module already holds its online parameters
         (the very tensors of ``<name>_params``, checked once per network), so an online
-        call runs it as it is; other parameters (targets, detached copies) are put in its
-        parameter slots for the call and the online ones put back after. Both are what
-        ``params.to_module(module)`` does, without its per-call traversal of the module
-        tree (``docs/performance.md``, "Learner speed"). A plain ``StackedMLP`` network (or
+        call runs it as it is; other parameters (targets, detached copies) go through
+        :func:`torch.func.functional_call` (public API; what ``params.to_module(module)``
+        does, with the parameter names resolved once). A plain ``StackedMLP`` network (or
         ``tanh`` of one) is not called as a module at all: :meth:`_functional` computes it
         from the leaves of ``params``.
         """
@@ -239,14 +238,18 @@ class TwoGroupLoss(LossModule):
         if len(leaves) != len(slots):
             raise ValueError(f"{name}: {len(leaves)} parameters given, the network has "
                              f"{len(slots)}")
-        saved = [sub._parameters[attr] for sub, attr in slots]
-        for (sub, attr), leaf in zip(slots, leaves):
-            sub._parameters[attr] = leaf
-        try:
-            return inner(*inputs)
-        finally:
-            for (sub, attr), old in zip(slots, saved):
-                sub._parameters[attr] = old
+        return torch.func.functional_call(inner, dict(zip(self._slot_names(name), leaves)),
+                                          inputs)
+
+    def _slot_names(self, name: str) -> list[str]:
+        """The dotted names, in :meth:`param_leaves` order, of network ``name``'s parameters
+        inside its inner module (what :func:`torch.func.functional_call` takes). Cached."""
+        cache = self.__dict__.setdefault("_cache_slot_names", {})
+        if name not in cache:
+            inner, _, slots, _ = self._slots(name)
+            where = {id(sub): prefix for prefix, sub in inner.named_modules()}
+            cache[name] = [f"{where[id(sub)]}.{attr}".lstrip(".") for sub, attr in slots]
+        return cache[name]
 
     def _functional(self, name: str):
         """``fn(leaves, *inputs)``: network ``name`` computed from a list of its parameter
