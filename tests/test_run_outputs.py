@@ -151,7 +151,7 @@ def test_mismatched_resume_is_refused_naming_the_key(first_run):
     assert _snapshot(run_dir) == before
 
 
-def test_check_resume_names_first_difference_and_reads_old_checkpoints():
+def test_check_resume_names_first_difference_and_refuses_old_checkpoints():
     saved = {"algo": {"name": "frl", "gamma": 0.95}, "env": {"num_devices": 15, "noma_users": 2},
              "profile": {"name": "quick"}, "seed": 0, "eval_seed_offset": 1000003}
     assert first_difference(saved, json.loads(json.dumps(saved))) is None
@@ -162,11 +162,10 @@ def test_check_resume_names_first_difference_and_reads_old_checkpoints():
     with pytest.raises(UsageError, match=r"`env.noma_users` = 2, this run asks for 1"):
         check_resume({"config": saved}, asked, Path("last.pt"))
     check_resume({"config": saved}, saved, Path("last.pt"))
-    # a checkpoint of older code (no "config"): algo, profile and env are still checked
+    # a checkpoint of older code (no "config") is refused, saying why, not migrated
     old = {"algo": "frl", "profile": "quick", "env": saved["env"]}
-    check_resume(old, saved, Path("last.pt"))
-    with pytest.raises(UsageError, match="env.noma_users"):
-        check_resume(old, asked, Path("last.pt"))
+    with pytest.raises(UsageError, match=r"`resume`: checkpoint last.pt holds no run config"):
+        check_resume(old, saved, Path("last.pt"))
 
 
 # ----------------------------------------------------------------------------- 3. evaluate

@@ -5,14 +5,11 @@ Every checkpoint (``<run_dir>/checkpoints/last.pt``, written by
 :func:`~uavmec.run_dirs.run_config`. Resuming compares it with the requested one
 (:func:`check_resume`), and :func:`restore_learner` rebuilds the learner from it,
 so ``python -m uavmec.evaluate policy=checkpoint checkpoint=RUN_DIR`` needs nothing
-but the checkpoint. Checkpoints written before ``"config"`` existed are read with
-the ``metrics.json`` beside them (evaluation) or by their algo, profile and env
-(resume).
+but the checkpoint. A checkpoint without ``"config"`` (older code) is refused, naming why.
 """
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any, Mapping
@@ -38,18 +35,6 @@ def checkpoint_file(path: str | os.PathLike) -> Path:
     return p
 
 
-def _legacy_config(ckpt: Mapping[str, Any], path: Path) -> dict[str, Any]:
-    """The run config of a checkpoint without ``"config"``, from the run's ``metrics.json``."""
-    metrics = path.parent.parent / "metrics.json"
-    try:
-        m = json.loads(metrics.read_text())
-        return {"env": m["env"], "algo": m["algo_config"], "profile": m["profile_config"],
-                "seed": int(m["seed"]), "eval_seed_offset": int(m["eval_seed"]) - int(m["seed"])}
-    except (OSError, ValueError, KeyError) as err:
-        raise UsageError(f"`checkpoint`: {path} predates recorded configs and {metrics} is "
-                         f"missing or incomplete ({err}); it cannot be rebuilt") from None
-
-
 def load_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, Any], Path]:
     """The checkpoint dict, its run config and its file (``path``: a run dir or a ``.pt``)."""
     import torch
@@ -61,25 +46,23 @@ def load_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, 
         raise UsageError(f"`checkpoint`: {file} is not a readable checkpoint ({err})") from None
     if not isinstance(ckpt, dict) or "learner" not in ckpt:
         raise UsageError(f"`checkpoint`: {file} is not a uavmec training checkpoint")
-    cfg = ckpt.get("config") or _legacy_config(ckpt, file)
+    cfg = ckpt.get("config")
+    if not cfg:
+        raise UsageError(f"`checkpoint`: {file} holds no run config (written by an older "
+                         "uavmec); it cannot be rebuilt")
     return ckpt, dict(cfg), file
 
 
 def check_resume(ckpt: Mapping[str, Any], requested: Mapping[str, Any], path: Path) -> None:
     """Refuse to resume ``ckpt`` with a config other than its own, naming the first differing key.
 
-    ``requested`` is the :func:`~uavmec.run_dirs.run_config` of the resuming run.
-    A checkpoint without ``"config"`` (older code) is checked on what it has: its
-    algo and profile names and its env.
+    ``requested`` is the :func:`~uavmec.run_dirs.run_config` of the resuming run; a
+    checkpoint without ``"config"`` (older code) is refused.
     """
     saved = ckpt.get("config")
     if saved is None:
-        saved = {"algo": {"name": ckpt.get("algo")}, "profile": {"name": ckpt.get("profile")}}
-        if "env" in ckpt:
-            saved["env"] = ckpt["env"]
-        requested = {"algo": {"name": requested["algo"].get("name")},
-                     "profile": {"name": requested["profile"].get("name")},
-                     **({"env": requested["env"]} if "env" in ckpt else {})}
+        raise UsageError(f"`resume`: checkpoint {path} holds no run config (written by an older "
+                         "uavmec); drop `resume=true` or pick another `run_dir`")
     key = first_difference(saved, requested)
     if key is not None:
         raise UsageError(f"`resume`: checkpoint {path} was trained with `{key}` = "

@@ -370,12 +370,12 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
         history, start_iter = ckpt["history"], int(ckpt["iteration"])
         frames, wall_before = int(ckpt["frames"]), float(ckpt["wall_s"])
         saved = ckpt.get("collection")
+        if saved is None:
+            raise UsageError(f"`resume`: {ckpt_path} holds no collection state (replay buffer, "
+                             "envs, RNGs: written by an older uavmec), so it cannot be resumed "
+                             "exactly; drop `resume=true` or pick another `run_dir`")
         print(f"resume: continuing {ckpt_path} from iteration {start_iter} of "
               f"{profile.iterations}")
-        if saved is None:
-            print(f"resume: {ckpt_path} predates exact resume (no replay buffer or env state); "
-                  "continuing with fresh episodes and a refilled replay buffer")
-            torch.set_rng_state(ckpt["torch_rng"])
     elif resume:
         print(f"resume: no checkpoint at {ckpt_path}; starting a new run")
     if on_start is not None:
@@ -383,9 +383,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
 
     eval_seed = seed + eval_seed_offset
     t0 = time.perf_counter()
-    # a checkpoint without its collection state draws fresh episodes (older checkpoints)
-    legacy = start_iter > 0 and saved is None
-    env_seed = seed + 7919 * start_iter if legacy else seed
+    env_seed = seed
     env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,), seed=env_seed,
                                   device=device), learner.prior)
     explore, noises = _explorer(env, learner.policy, profile)
@@ -393,13 +391,9 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                                     batch_size=profile.batch_size)
     multistep = make_multistep(learner)
     tracker = EpisodeTracker(profile.num_envs)
-    if saved is None:
-        for noise in noises:
-            noise.step(start_iter)
+    if saved is None:  # a new run
         prefill_frames = prefill_replay(buffer, env_cfg, learner, profile, seed=env_seed,
                                         device=device)
-        if history["train_rewards"]:  # legacy resume: the episode cut by the kill is lost
-            tracker.completed = int(history["train_rewards"][-1]["episodes"])
     else:
         for noise, state in zip(noises, saved["noise"]):
             noise.load_state_dict(state)
@@ -439,7 +433,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     with DeferredSignals() as signals:
         if remaining > 0:
             per_iter = profile.num_envs * profile.steps_per_iter
-            total = (remaining if legacy else profile.iterations) * per_iter
+            total = profile.iterations * per_iter
             collector = Collector(env, explore, frames_per_batch=per_iter, total_frames=total,
                                   device=device, auto_register_policy_transforms=False)
             if saved is not None:  # the envs mid-episode, as the checkpoint left them
@@ -458,7 +452,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                 if flat is not None:
                     buffer.extend(flat)
                 logs: dict[str, float] = {}
-                if it - (start_iter if legacy else 0) >= profile.warmup_iters:  # legacy: refill
+                if it >= profile.warmup_iters:
                     for _ in range(profile.updates_per_iter):
                         logs = learner.update(buffer.sample())
                 for noise in noises:
