@@ -12,7 +12,7 @@ noise_clip: 0.5
 use_local_critics: null   # ablation: false = global term only; null = the profile's choice, else true (SPEC §10)
 twin_global: true         # ablation: false = a single global critic
 max_grad_norm: null
-compile_update: false     # torch.compile both losses (forward + backward); slower than eager on a 2-core CPU (docs/performance.md)
+compile_update: false     # torch.compile both losses (forward + backward); slower than eager on a 2-core CPU (docs/notes/performance-history.md)
 action_reg: null         # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off
 # SPEC §10b learning options, the same keys for both algorithms. null = the profile's
 # choice (profile.learning.<key>), or the paper's setting (off) where the profile names none.

@@ -5,7 +5,7 @@ critic_lr: 1.0e-3
 actor_lr: null            # null = the profile's (profile.learning / prior_learning), else 1e-4
 policy_delay: 1
 max_grad_norm: null
-compile_update: false     # torch.compile both losses (forward + backward); slower than eager on a 2-core CPU (docs/performance.md)
+compile_update: false     # torch.compile both losses (forward + backward); slower than eager on a 2-core CPU (docs/notes/performance-history.md)
 action_reg: null         # λ·mean(atanh(a)²) added to the actor loss (Lowe et al. code use 1e-3); 0 = off
 # SPEC §10b learning options, the same keys for both algorithms. null = the profile's
 # choice (profile.learning.<key>), or the paper's setting (off) where the profile names none.

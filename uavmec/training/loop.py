@@ -66,7 +66,7 @@ def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfi
 
     The UAV reward is the training signal of the UAV agents; the AoI metrics do not
     depend on it, so a profile may pick it (``team``: the Voronoi reward rewards
-    shedding stale devices, see docs/learning.md). Likewise ``algo.shaping`` /
+    shedding stale devices, see docs/notes/learning-study.md). Likewise ``algo.shaping`` /
     ``algo.shaping_scale`` add potential-based shaping (:mod:`uavmec.env.shaping`) with
     the learner's γ.
     """
