@@ -1,20 +1,15 @@
 """Environment throughput benchmark (``make bench``): env-steps/s of every env mode, one run.
 
-Modes (each (mode, B) runs in a fresh subprocess, so compilation and peak memory
+Modes (each (mode, B) runs in a fresh subprocess, so the kernel's load and peak memory
 are its own):
 
 * ``eager``: ``make_env(batch_size=(B,))``, the default;
-* ``compile_slot``: ``make_env(batch_size=(B,), compile_slot=True)``, the fast mode;
+* ``compile_slot``: ``make_env(batch_size=(B,), compile_slot=True)``, the fast mode (the
+  C++ CPU kernel, :mod:`uavmec.env.cpu_kernel`);
 * ``facade`` / ``facade_compiled``: one env behind the Gymnasium facade
   (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``;
 * ``interleaved``: eager and ``compile_slot`` at B=4096 in one process, timed windows
   alternated, so that their ratio does not depend on the load drifting between runs;
-* ``layouts``: ``compile_slot="inductor"`` at each B with the batch-first compiled slot
-  (what runs below ``BATCH_LAST_MIN_ENVS`` envs) and with the batch-last one
-  (:mod:`uavmec.env.batch_last`, what runs from there), alternated likewise: where the
-  threshold should sit;
-* ``slots``: at each B the C++ kernel (``compile_slot="kernel"``, what ``True`` runs on
-  the CPU) and the compiled graph (``compile_slot="inductor"``), alternated likewise;
 * ``draws``: at each B the fast mode with each of :data:`DRAWS` (the benchmark's actions
   from torch's generator; from ``env.rand_action``; that and ``rng="splitmix64"``),
   alternated likewise;
@@ -29,7 +24,7 @@ The batched modes step the default scenario (K=15, M=5) with uniform random acti
 more passes) drawn inside the timed loop through ``env.step_and_maybe_reset`` (auto-reset
 included); the facade modes call ``step`` with numpy actions and ``reset`` when an
 episode is truncated. Warm-up runs past the first reset (``episode_slots + 5``
-steps; compilation happens there), then ``--repeats`` windows of ``--seconds``
+steps; the kernel is built there), then ``--repeats`` windows of ``--seconds``
 are timed: the reported rate is the median window, with the wall-clock rate and
 the rate per CPU-second of the process (``time.process_time``, less sensitive to
 other processes on a shared machine), and ``os.getloadavg()`` before and after.
@@ -47,7 +42,7 @@ time; the run measures that generator's rate, so the rate it alone allows is a n
 (``rng_limit``).
 
 Usage: ``python experiments/bench_env.py [--modes eager compile_slot facade facade_compiled
-interleaved layouts]
+interleaved draws ratio]
 [--batches 1 64 1024 4096] [--seconds 2] [--repeats 5] [--threads 1] [--obs-dtype float32]
 [--out results/bench_env.json]``; ``--obs-dtype float16|bfloat16`` steps the batched modes
 with low-precision observations (``make_env(obs_dtype=...)``).
@@ -68,8 +63,7 @@ import time
 from pathlib import Path
 
 BATCHES = (1, 64, 1024, 4096)
-MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "layouts", "slots",
-         "draws", "ratio")
+MODES = ("eager", "compile_slot", "facade", "facade_compiled", "interleaved", "draws", "ratio")
 BATCHED = ("eager", "compile_slot")
 DRAWS = ("torch", "env", "splitmix64")
 """The fast mode's variants of drawing: ``torch`` (the benchmark's actions from torch's
@@ -109,16 +103,12 @@ def interface_bytes(env, td_out) -> int:
 
 
 def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "float32",
-                     batch_last_min_envs: int | None = None, slot: str | None = None,
                      draw: str = "torch"):
     """``(env, step, warm-up seconds, bytes per step, action-draw seconds per step)`` for a
     batched mode, warmed up.
 
-    ``slot`` (``"kernel"``/``"inductor"``) is passed as ``compile_slot`` instead of the
-    mode's ``True``/``False``; ``batch_last_min_envs`` overrides
-    ``uavmec.env.two_hop.BATCH_LAST_MIN_ENVS`` for this env (which compiled graph
-    ``"inductor"`` builds). The action draw (uniform actions for B envs, part of every
-    timed step) is also timed alone, so a step's own cost can be given without it:
+    The action draw (uniform actions for B envs, part of every timed step) is also timed
+    alone, so a step's own cost can be given without it:
     ``draw="torch"`` fills them from torch's generator (``uniform_``), ``draw="env"`` by
     ``env.rand_action`` (the env's counter-based sampler, :mod:`uavmec.env.action_sampler`),
     ``draw="splitmix64"`` by ``env.rand_action`` of an env built with ``rng="splitmix64"``
@@ -127,17 +117,10 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
     import torch
 
     from uavmec import make_env
-    from uavmec.env import two_hop
 
-    default = two_hop.BATCH_LAST_MIN_ENVS
-    if batch_last_min_envs is not None:
-        two_hop.BATCH_LAST_MIN_ENVS = batch_last_min_envs
-    try:
-        env = make_env(batch_size=(batch,), seed=0, device=device,
-                       compile_slot=slot if slot is not None else (mode == "compile_slot"),
-                       obs_dtype=obs_dtype, rng="splitmix64" if draw == "splitmix64" else "torch")
-    finally:
-        two_hop.BATCH_LAST_MIN_ENVS = default
+    env = make_env(batch_size=(batch,), seed=0, device=device,
+                   compile_slot=mode == "compile_slot", obs_dtype=obs_dtype,
+                   rng="splitmix64" if draw == "splitmix64" else "torch")
     cfg = env.cfg
     gen = torch.Generator(device=device).manual_seed(0)
     td = env.reset()
@@ -155,7 +138,7 @@ def _batched_stepper(batch: int, *, mode: str, device: str, obs_dtype: str = "fl
 
     sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
     t0 = time.perf_counter()
-    for _ in range(cfg.episode_slots + 5):  # warm-up past the first reset (and compilation)
+    for _ in range(cfg.episode_slots + 5):  # warm-up past the first reset (and the kernel's build)
         out, td = env.step_and_maybe_reset(act(td))
     sync()
     warmup_s = time.perf_counter() - t0
@@ -222,18 +205,6 @@ def measure_interleaved(batch: int, *, device: str, seconds: float, repeats: int
                        ratios={"compile_slot": "compiled_over_eager"})
 
 
-def measure_layouts(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
-    """``compile_slot="inductor"`` with the batch-first and the batch-last compiled slot,
-    one process, windows alternated."""
-    steppers = {"batch_first": _batched_stepper(batch, mode="compile_slot", device=device,
-                                                batch_last_min_envs=batch + 1,
-                                                slot="inductor")[1],
-                "batch_last": _batched_stepper(batch, mode="compile_slot", device=device,
-                                               batch_last_min_envs=1, slot="inductor")[1]}
-    return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="batch_first",
-                       ratios={"batch_last": "batch_last_over_batch_first"})
-
-
 def measure_draws(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
     """The fast mode with each of :data:`DRAWS`, one process, windows alternated; speed-ups
     over ``torch`` per pair of windows and their medians."""
@@ -258,14 +229,6 @@ def measure_ratio(batch: int, *, device: str, seconds: float, repeats: int,
               for o, b in zip(wins["b1"], wins["big"])]
     return {"draw": draw, "b1": one, "big": big, "ratio_per_pair": ratios,
             "ratio": statistics.median(ratios)}
-
-
-def measure_slots(batch: int, *, device: str, seconds: float, repeats: int) -> dict:
-    """``compile_slot="kernel"`` and ``"inductor"`` in one process, windows alternated."""
-    steppers = {name: _batched_stepper(batch, mode="compile_slot", device=device, slot=name)[1]
-                for name in ("kernel", "inductor")}
-    return _alternated(steppers, batch, seconds=seconds, repeats=repeats, slow="inductor",
-                       ratios={"kernel": "kernel_over_inductor"})
 
 
 def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
@@ -379,10 +342,6 @@ def single(a: argparse.Namespace) -> dict:
     if a.mode == "interleaved":
         row = measure_interleaved(a.single, device=a.device, seconds=a.seconds,
                                   repeats=a.repeats)
-    elif a.mode == "layouts":
-        row = measure_layouts(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
-    elif a.mode == "slots":
-        row = measure_slots(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode == "draws":
         row = measure_draws(a.single, device=a.device, seconds=a.seconds, repeats=a.repeats)
     elif a.mode == "ratio":
@@ -433,7 +392,7 @@ def main() -> None:
     command = " ".join(shlex.quote(x) for x in [Path(sys.executable).name, *sys.argv])
     rows = []
     for mode in a.modes:
-        batches = (a.batches if mode in (*BATCHED, "layouts", "slots", "draws") else [4096]
+        batches = (a.batches if mode in (*BATCHED, "draws") else [4096]
                    if mode in ("interleaved", "ratio")
                    else [1])
         runs = [(b, d) for d in (a.draws if mode == "compile_slot" else ["torch"])
@@ -448,20 +407,6 @@ def main() -> None:
                 continue
             r = json.loads(res.stdout.strip().splitlines()[-1])
             rows.append(r)
-            if mode == "layouts":
-                print(f"layouts          B={b:5d}  batch-first "
-                      f"{r['batch_first']['env_steps_per_s']:10,.0f}, batch-last "
-                      f"{r['batch_last']['env_steps_per_s']:10,.0f} env-steps/s: batch-last/first "
-                      f"{r['batch_last_over_batch_first']:.2f}x (median of pairs)  "
-                      f"load {r['loadavg_before'][0]:.2f}", flush=True)
-                continue
-            if mode == "slots":
-                print(f"slots            B={b:5d}  kernel "
-                      f"{r['kernel']['env_steps_per_s']:10,.0f}, inductor "
-                      f"{r['inductor']['env_steps_per_s']:10,.0f} env-steps/s: kernel/inductor "
-                      f"{r['kernel_over_inductor']:.2f}x (median of pairs)  "
-                      f"load {r['loadavg_before'][0]:.2f}", flush=True)
-                continue
             if mode == "ratio":
                 print(f"ratio            B={b:5d}  fast mode ({LABELS[r['draw']]}) "
                       f"{r['big']['env_steps_per_s']:10,.0f} env-steps/s, at B=1 "

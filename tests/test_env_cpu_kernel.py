@@ -1,10 +1,16 @@
-"""The C++ CPU slot (the fast mode's on the CPU, :mod:`uavmec.env.cpu_kernel`) equals the eager one.
+"""The C++ CPU slot (the fast mode, :mod:`uavmec.env.cpu_kernel`) equals the eager reference.
 
-Same check as ``tests/test_env_batch_last.py``, whose rollout it reuses: on the same
-state, actions (some outside [−1, 1], so the clamp is exercised) and slot randomness,
-every step of ten scenario families (K, F, L, NOMA/OFDMA, relay-only, fading off, both
-UAV rewards, shaping, a crowded area with collisions), integer and boolean entries
-equal and floats within 1e-5. The kernel is built on first use (≈ 1 min, then cached).
+On the same state, actions (some outside [−1, 1], so the clamp is exercised) and slot
+randomness, every step of ten scenario families (K, F, L, NOMA/OFDMA, relay-only, fading
+off, both UAV rewards, shaping, a crowded area with collisions) and of scores full of ties,
+the kernel's outputs against the eager slot's (:meth:`TwoHopAoIEnv._transition`: the
+sort-based rankings of :mod:`uavmec.physics`): integer and boolean entries (AoI, stages,
+owners, matchings, allocations, flags) equal, floats within 1e-5 (relative and absolute):
+the two differ by float32 roundings, e.g. eager ``vector_norm`` accumulates in double, so
+a UAV position can differ by one ulp. Every step starts both from the same state, so
+roundings do not compound (``tests/test_env_fast.py`` runs the fast env on its own state).
+The kernel is built on first use (≈ 1 min, then cached). Where it refuses (another
+torch, off the CPU, too many UAVs) it names ``compile_slot``.
 """
 
 from __future__ import annotations
@@ -12,21 +18,89 @@ from __future__ import annotations
 import pytest
 import torch
 
-from test_env_batch_last import SCENARIOS, _actions, _rollout
 from uavmec import make_env
 from uavmec.env.cpu_kernel import CpuKernelSlot, kernel_params, load_kernel
 from uavmec.env.state import EnvState
 
 pytestmark = pytest.mark.usefixtures("needs_kernel")
 
+SCENARIOS = {
+    "default": {},
+    "k9": {"num_devices": 9},
+    "f2": {"hop1_subcarriers": 2},
+    "l5": {"hop2_subcarriers": 5},
+    "ofdma": {"noma_users": 1},
+    "relay_only": {"uav_compute": False},
+    "no_fading": {"fading": False},
+    "team_reward": {"uav_reward": "team"},
+    "shaping": {"shaping": "coverage", "shaping_scale": 0.5},
+    "crowded": {"num_uavs": 7, "area_m": 60.0, "min_separation_m": 12.0},
+}
+
 
 def kernel_slot(env):
     return CpuKernelSlot(env.cfg, bs_xy=env._bs_xy, obs_dtype=env.obs_dtype)
 
 
+def _actions(env, gen):
+    c, bs = env.cfg, tuple(env.batch_size)
+    ua = torch.rand((*bs, c.num_uavs, c.uav_action_dim), generator=gen) * 2.2 - 1.1
+    ba = torch.rand((*bs, 1, c.bs_action_dim), generator=gen) * 2.2 - 1.1
+    return ua, ba
+
+
+def _compare(want: dict, got: dict, where: str, *, state: bool = False) -> None:
+    """Same keys, shapes, dtypes and values; outputs contiguous (not checked for the state,
+    which is the slot's own)."""
+    assert list(got) == list(want), f"keys differ {where}"
+    for key, w in want.items():
+        g = got[key]
+        assert g.shape == w.shape and g.dtype == w.dtype, f"{key} {where}: {g.shape} {w.shape}"
+        if not state:
+            assert g.is_contiguous(), f"{key} {where} not contiguous"
+        if w.dtype.is_floating_point:
+            torch.testing.assert_close(g, w, rtol=1e-5, atol=1e-5, msg=f"{key} {where}")
+        else:
+            assert torch.equal(g, w), f"{key} {where}"
+
+
+def _rollout(overrides: dict, *, batch=(16,), steps: int = 110, obs_dtype="float32", seed=3,
+             actions=_actions):
+    """The kernel's slot against the env's own eager one (:meth:`TwoHopAoIEnv._transition`),
+    step by step from the eager state, with ``actions(env, gen)``; event counts."""
+    env = make_env(batch_size=batch, seed=seed, obs_dtype=obs_dtype, **overrides)
+    fast = kernel_slot(env)
+    gen = torch.Generator().manual_seed(seed)
+    env.reset()
+    counts = {"delivered": 0, "collisions": 0, "noma": 0}
+    for t in range(steps):
+        if t == 100:
+            env.reset()
+        ua, ba = actions(env, gen)
+        s, rnd = env.state, env.draw_slot_randomness()
+        want_state, want_info, want_flat = env._transition(s, ua, ba, rnd)
+        got_state, got_info, got_flat = fast(s, ua, ba, rnd)
+        _compare(want_state.as_dict(), got_state.as_dict(), f"state step {t}", state=True)
+        _compare(want_info, got_info, f"info step {t}")
+        _compare(want_flat, got_flat, f"flat step {t}")
+        env._state, env._info = want_state, want_info
+        counts["delivered"] += int(want_info["delivered"].sum())
+        counts["collisions"] += int(want_info["collisions"].sum())
+        counts["noma"] += int((want_info["hop2_alloc"].sum(-2) > 1).sum())
+    return counts
+
+
+def _tied_actions(env, gen):
+    """Actions in {−1, 0, 1}: every score ties with many others (the rankings' tie rules)."""
+    c, bs = env.cfg, tuple(env.batch_size)
+    ua = torch.randint(-1, 2, (*bs, c.num_uavs, c.uav_action_dim), generator=gen).float()
+    ba = torch.randint(-1, 2, (*bs, 1, c.bs_action_dim), generator=gen).float()
+    return ua, ba
+
+
 @pytest.mark.parametrize("name", list(SCENARIOS))
 def test_cpu_kernel_equals_eager(name):
-    counts = _rollout(SCENARIOS[name], make_slot=kernel_slot)
+    counts = _rollout(SCENARIOS[name])
     assert counts["delivered"] > 0
     if name == "crowded":
         assert counts["collisions"] > 0
@@ -34,12 +108,20 @@ def test_cpu_kernel_equals_eager(name):
         assert counts["noma"] > 0
 
 
+@pytest.mark.parametrize("name", ["default", "ofdma", "crowded"])
+def test_cpu_kernel_equals_eager_on_tied_scores(name):
+    """Scores in {−1, 0, 1}: the hop-1 matching's and the hop-2 allocation's tie rules
+    (the lower UAV, then the lower device index) as the eager stable sorts apply them."""
+    counts = _rollout(SCENARIOS[name], steps=60, actions=_tied_actions)
+    assert counts["delivered"] > 0
+
+
 @pytest.mark.parametrize("batch", [(), (1,), (2, 3), (21,)], ids=["()", "(1,)", "(2,3)", "(21,)"])
 def test_cpu_kernel_any_batch_shape(batch):
     """The kernel runs blocks of 16 (or 8) envs, one per vector lane: a batch of 1, 6 or
     21 envs ends in a partial block (its spare lanes compute on a copy of the last env and
     are not written)."""
-    _rollout({}, batch=batch, steps=30, make_slot=kernel_slot)
+    _rollout({}, batch=batch, steps=30)
 
 
 def test_cpu_kernel_lanes_are_independent():
@@ -93,7 +175,7 @@ def test_cpu_kernel_widths_agree(name):
 
 @pytest.mark.parametrize("obs_dtype", ["float16", "bfloat16"])
 def test_cpu_kernel_low_precision_observations(obs_dtype):
-    _rollout({}, steps=30, obs_dtype=obs_dtype, make_slot=kernel_slot)
+    _rollout({}, steps=30, obs_dtype=obs_dtype)
 
 
 @pytest.mark.parametrize("obs_dtype", [torch.float16, torch.bfloat16])

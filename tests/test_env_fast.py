@@ -1,25 +1,28 @@
-"""The fast modes of the env give the eager values (issue 8).
+"""The env's fast mode gives the eager values (issue 8).
 
-* ``compile_slot=True`` (the whole step ``torch.compile``d, pairwise rankings) against
-  the default eager env on a 100-slot rollout with random actions, auto-reset included;
-* the pairwise rankings against the sort-based ones on inputs full of ties;
+* ``compile_slot=True`` (the whole step by the C++ kernel, :mod:`uavmec.env.cpu_kernel`)
+  against the default eager env on 100-slot rollouts with random actions, auto-reset
+  included, each env on its own state;
 * :meth:`TwoHopAoIEnv.step_tensors` (the lean path) against ``step``;
-* ``make_env`` accepting ``compile_slot`` and refusing a non-bool, naming the key.
+* ``make_env`` accepting ``compile_slot``, and refusing, naming the key, a non-bool, a
+  device other than the CPU, more UAVs than the kernel holds and a torch it is not
+  verified on.
 
 Speed is measured by ``experiments/bench_env.py`` (``make bench``), never here.
-The compiled tests skip, with the reason, where ``torch.compile`` cannot build a
-CPU kernel (no C compiler).
+The kernel's tests skip, with the reason, where it cannot be built (no C++ compiler
+or no ninja).
 """
 
 from __future__ import annotations
+
+import re
 
 import pytest
 import torch
 
 from uavmec import make_env
-from uavmec.env import two_hop
+from uavmec.env import cpu_kernel
 from uavmec.env.config import ConfigError
-from uavmec.physics import allocate_subcarriers, hop1_match
 
 
 def random_actions(env, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
@@ -54,48 +57,35 @@ def assert_same_step(a, b, t: int, *, obs_atol: float) -> None:
         assert torch.allclose(a[key], b[key], rtol=1e-5, atol=obs_atol), f"{key} at step {t}"
 
 
-# ------------------------------------------------------------------ rankings
-@pytest.mark.parametrize("seed", [0, 1])
-def test_pairwise_rankings_equal_sorts(seed):
-    gen = torch.Generator().manual_seed(seed)
-    for _ in range(50):
-        score = torch.randint(-1, 2, (32, 5, 15), generator=gen).float()  # many ties
-        eligible = torch.rand(32, 5, 15, generator=gen) < 0.4
-        for f in (1, 4, 15):
-            assert torch.equal(hop1_match(score, eligible, num_subcarriers=f),
-                               hop1_match(score, eligible, num_subcarriers=f, ranking="pairwise"))
-        bs_score = torch.randint(-1, 2, (32, 5, 3), generator=gen).float()
-        holders = torch.rand(32, 5, generator=gen) < 0.6
-        for users in (1, 2, 5):
-            assert torch.equal(
-                allocate_subcarriers(bs_score, holders, noma_users=users),
-                allocate_subcarriers(bs_score, holders, noma_users=users, ranking="pairwise"))
-
-
-def test_unknown_ranking_is_refused():
-    with pytest.raises(ValueError, match="ranking"):
-        hop1_match(torch.zeros(2, 3), torch.ones(2, 3, dtype=torch.bool), num_subcarriers=1,
-                   ranking="quick")
-
-
 # ------------------------------------------------------------------ make_env
 def test_make_env_accepts_compile_slot():
-    env = make_env(batch_size=(2,), seed=0, compile_slot=True)
-    assert env._compiled and env.fast_slot == "kernel"  # the CPU's; the first step builds it
-    assert make_env(seed=0, compile_slot="inductor").fast_slot == "inductor"
-    assert not make_env(seed=0)._compiled and make_env(seed=0).fast_slot is None
+    env = make_env(batch_size=(2,), seed=0, compile_slot=True)  # the first step builds it
+    assert isinstance(env._kernel, cpu_kernel.CpuKernelSlot)
+    assert make_env(seed=0)._kernel is None
+    assert make_env(seed=0, compile_slot=False)._kernel is None
 
 
-@pytest.mark.parametrize("bad", ["yes", 1, None, "Kernel"])
+@pytest.mark.parametrize("bad", ["yes", 1, None, "kernel", "inductor"])
 def test_make_env_refuses_bad_compile_slot(bad):
-    with pytest.raises(ConfigError, match="compile_slot"):
+    with pytest.raises(ConfigError, match="compile_slot.*must be true .* or false"):
         make_env(seed=0, compile_slot=bad)
 
 
-def test_kernel_is_refused_off_the_cpu():
-    with pytest.raises(ConfigError, match="compile_slot.*CPU only"):
-        two_hop.fast_slot("kernel", torch.device("cuda"))
-    assert two_hop.fast_slot(True, torch.device("cuda")) == "inductor"
+def test_kernel_refuses_another_torch_naming_compile_slot(monkeypatch):
+    monkeypatch.setattr(cpu_kernel, "VERIFIED_TORCH", "0.0.1")
+    this = re.escape(torch.__version__)
+    with pytest.raises(ConfigError, match=rf"compile_slot.*0\.0\.1 only, this is torch {this};"):
+        make_env(seed=0, compile_slot=True)
+    make_env(seed=0)  # the eager env runs on any torch
+
+
+def test_kernel_refuses_off_the_cpu_and_too_many_uavs():
+    cfg = make_env(seed=0).cfg
+    with pytest.raises(ConfigError, match="compile_slot.*CPU only, not on cuda"):
+        cpu_kernel.CpuKernelSlot(cfg, bs_xy=(100.0, 100.0), obs_dtype=torch.float32,
+                                 device="cuda")
+    with pytest.raises(ConfigError, match="compile_slot.*at most 64 UAVs.*num_uavs=65"):
+        make_env(seed=0, num_uavs=65, compile_slot=True)
 
 
 # ------------------------------------------------------------------ lean path
@@ -114,49 +104,21 @@ def test_step_tensors_equals_step():
             assert torch.equal(value, want[tuple(key.split("."))]), f"{key} at step {t}"
 
 
-# ------------------------------------------------------------------ compiled
+# ------------------------------------------------------------------ the kernel
 OTHER_SCENARIO = {"uav_compute": False, "noma_users": 1, "num_devices": 9,
                   "hop1_subcarriers": 2, "hop2_subcarriers": 4, "uav_reward": "team",
                   "shaping": "coverage"}
 """Far from the default: relay-only, OFDMA, K = 9, F = 2, L = 4, team reward, shaping."""
 
 
-@pytest.mark.parametrize("slot", ["kernel", "batch-first", "batch-last"])
-def test_compile_slot_matches_eager_100_slots(needs_compile, monkeypatch, slot, request):
-    """Identical AoI, flags and rewards over 100+ slots (an auto-reset included), with
-    each fast slot: the C++ kernel, or the compiled graph (4 envs take the batch-first
-    one unless the threshold is 1). The fast env runs on its own state: float32
-    roundings that differ from eager's would compound here."""
-    if slot == "kernel":
-        request.getfixturevalue("needs_kernel")
-    monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1 if slot == "batch-last" else 64)
+def test_kernel_matches_eager_100_slots(needs_kernel):
+    """Identical AoI, flags and rewards over 100+ slots (an auto-reset included). The
+    fast env runs on its own state: float32 roundings that differ from eager's would
+    compound here."""
     eager = make_env(batch_size=(4,), seed=11)
-    fast = make_env(batch_size=(4,), seed=11,
-                    compile_slot="kernel" if slot == "kernel" else "inductor")
-    assert fast.batch_last is (slot == "batch-last")
+    fast = make_env(batch_size=(4,), seed=11, compile_slot=True)
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105)):
         assert_same_step(a, b, t, obs_atol=1e-5)
-
-
-def test_compile_slot_matches_eager_other_scenario_without_recompiling(needs_compile,
-                                                                       monkeypatch):
-    """A scenario far from the default (relay-only, OFDMA, K = 9, F = 2, L = 4, team
-    reward, shaping), batch (3,): the batch-last fast slot gives the eager values over
-    105 slots and compiles once (its inputs are laid out batch-last before every call,
-    so the auto-reset's new state does not change the strides it sees)."""
-    from torch._dynamo.utils import counters
-
-    cfg = OTHER_SCENARIO
-    monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1)
-    eager = make_env(batch_size=(3,), seed=5, **cfg)
-    fast = make_env(batch_size=(3,), seed=5, compile_slot="inductor", **cfg)
-    assert fast.batch_last
-    graphs = None
-    for t, (a, b) in enumerate(rollout_pair(eager, fast, 105, seed=2)):
-        assert_same_step(a, b, t, obs_atol=1e-5)
-        if t == 0:
-            graphs = counters["stats"]["unique_graphs"]
-    assert counters["stats"]["unique_graphs"] == graphs, "the fast slot recompiled"
 
 
 def test_kernel_matches_eager_other_scenario(needs_kernel):
@@ -165,6 +127,5 @@ def test_kernel_matches_eager_other_scenario(needs_kernel):
     cfg = OTHER_SCENARIO
     eager = make_env(batch_size=(3,), seed=5, **cfg)
     fast = make_env(batch_size=(3,), seed=5, compile_slot=True, **cfg)
-    assert fast.fast_slot == "kernel"
     for t, (a, b) in enumerate(rollout_pair(eager, fast, 105, seed=2)):
         assert_same_step(a, b, t, obs_atol=1e-5)

@@ -82,15 +82,10 @@ def test_bad_obs_dtype_is_refused_naming_the_key(bad):
         make_env(seed=0, obs_dtype=bad)
 
 
-def test_compiled_step_gives_the_same_low_precision_observations(needs_compile, monkeypatch):
-    """The batch-last compiled slot (forced at 2 envs) casts as the eager env does."""
-    from uavmec.env import two_hop
-
-    monkeypatch.setattr(two_hop, "BATCH_LAST_MIN_ENVS", 1)
+def test_fast_step_gives_the_same_low_precision_observations(needs_kernel):
+    """The fast mode (the C++ kernel) casts as the eager env does."""
     eager = _rollout(make_env(batch_size=(2,), seed=7, obs_dtype="float16"), 12)
-    fast_env = make_env(batch_size=(2,), seed=7, obs_dtype="float16", compile_slot="inductor")
-    assert fast_env.batch_last
-    fast = _rollout(fast_env, 12)
+    fast = _rollout(make_env(batch_size=(2,), seed=7, obs_dtype="float16", compile_slot=True), 12)
     for t, (a, b) in enumerate(zip(eager, fast)):
         for key in OBS:
             assert b[key].dtype == torch.float16, (key, t)

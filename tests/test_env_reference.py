@@ -9,11 +9,11 @@ from uavmec import make_env
 
 
 @pytest.mark.parametrize("batch,compile_slot",
-                         [((), False), ((3,), False), ((3,), True), ((), True), ((3,), "inductor")],
-                         ids=["eager-()", "eager-(3,)", "kernel-(3,)", "kernel-()", "inductor-(3,)"])
+                         [((), False), ((3,), False), ((3,), True), ((), True)],
+                         ids=["eager-()", "eager-(3,)", "kernel-(3,)", "kernel-()"])
 def test_reference_trace(reference_cases, batch, compile_slot, request):
     if compile_slot:
-        request.getfixturevalue("needs_kernel" if compile_slot is True else "needs_compile")
+        request.getfixturevalue("needs_kernel")
     trace = reference_cases["trace"]
     env = make_env(batch_size=batch, seed=123, compile_slot=compile_slot, **trace["config"])
     td = env.reset()

@@ -15,7 +15,7 @@ from uavmec.env.config import EnvConfig
 
 
 def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
-             device: str = "cpu", compile_slot: bool | str = False,
+             device: str = "cpu", compile_slot: bool = False,
              obs_dtype: Any = "float32", rng: str = "torch", **env_overrides: Any):
     """Build a :class:`~uavmec.env.two_hop.TwoHopAoIEnv` (SPEC §14).
 
@@ -23,11 +23,10 @@ def make_env(*, batch_size: tuple[int, ...] | int = (), seed: int | None = None,
         batch_size: env batch shape, ``()`` or ``(B,)``.
         seed: seed of the environment's RNG (positions, tasks, fading).
         device: torch device of every tensor.
-        compile_slot: the fast mode: the whole step as one compiled pure function
-            (same values as eager; the first step builds it, and on CPU needs a C++
-            compiler). ``True`` picks the fastest for ``device``: on the CPU the C++
-            loop over environments (``"kernel"``), elsewhere the ``torch.compile``d
-            step (``"inductor"``); either name may be given. Anything else raises
+        compile_slot: the fast mode: ``True`` runs the whole step by the C++ loop over
+            environments (:mod:`uavmec.env.cpu_kernel`; same values as eager; the first
+            step builds it, which needs a C++ compiler). CPU only, on the torch the
+            kernel is verified on; elsewhere, or for anything but ``True``/``False``,
             :class:`~uavmec.env.ConfigError` naming ``compile_slot``.
         obs_dtype: dtype of the observations and the state: ``"float32"`` (default),
             ``"float16"`` or ``"bfloat16"`` (or the ``torch.dtype``); the dynamics stay

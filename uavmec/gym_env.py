@@ -17,8 +17,9 @@ Gymnasium's ``Dict`` spaces:
 
 Each ``step`` takes the env's lean path (:meth:`~uavmec.env.two_hop.TwoHopAoIEnv.step_tensors`:
 the slot as tensors, no TensorDict built, no TorchRL bookkeeping); the facade checks
-the actions itself. ``compile_slot=True`` runs the env's fast mode (the whole step
-``torch.compile``d; the first step compiles), with the same values.
+the actions itself. ``compile_slot=True`` runs the env's fast mode (the whole step by
+the C++ CPU kernel, :mod:`uavmec.env.cpu_kernel`; the first step builds it), with the
+same values.
 
 Seeding follows Gymnasium's contract: ``reset(seed=s)`` reseeds the simulation's
 torch generator with ``s`` (so the first observation equals that of
@@ -172,7 +173,7 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
         cfg: a base :class:`EnvConfig`; ``env_overrides`` are applied on top.
         device: torch device of the simulation (observations come back as numpy).
         compile_slot: run the env's fast mode (:func:`uavmec.make_env`'s key of that
-            name; same values, the first step compiles).
+            name: the C++ CPU kernel; same values, the first step builds it).
         rng: the env's generator, ``"torch"`` (default) or ``"splitmix64"``
             (:func:`uavmec.make_env`'s key of that name: the same distributions from a
             counter-based stream, the same random numbers on every device).
@@ -192,7 +193,7 @@ class TwoHopAoIGymEnv(gym.Env[dict[str, np.ndarray], dict[str, np.ndarray]]):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, *, cfg: EnvConfig | None = None,
-                 device: str = "cpu", compile_slot: bool | str = False, rng: str = "torch",
+                 device: str = "cpu", compile_slot: bool = False, rng: str = "torch",
                  **env_overrides: Any) -> None:
         from uavmec.env.two_hop import TwoHopAoIEnv
 

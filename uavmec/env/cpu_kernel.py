@@ -1,4 +1,5 @@
-"""The fast mode on the CPU: the slot as one C++ loop over blocks of 16 (or 8) environments.
+"""The env's one fast path (``compile_slot=True``): the slot as one C++ loop over blocks of
+16 (or 8) environments, on the CPU.
 
 :class:`CpuKernelSlot` runs ``csrc/slot_cpu.cpp``, a transcription of
 :meth:`TwoHopAoIEnv._transition` (slot, observations, state, rewards, shaping, the
@@ -7,8 +8,12 @@ vector (W = 16, a 512-bit vector, on a CPU with AVX-512F; else 8, 256-bit), so t
 instruction does its op for W environments. Lanes never mix: both widths give the same
 numbers bit for bit. A block's state, actions and intermediates (≈ 7.5 kB per env) stay
 in the L1/L2 caches and every output is written once, in the env's batch-first layout.
-The compiled tensor graphs (:mod:`uavmec.env.batch_last`) instead write and read back
-≈ 77 full-batch intermediates per step. Measured in docs/performance.md ("The CPU kernel", "The kernel in lanes").
+Measured in docs/performance.md ("The CPU kernel", "The kernel in lanes").
+
+The eager slot (:meth:`TwoHopAoIEnv.simulate_slot`, :mod:`uavmec.physics`) is the
+reference, the one a reader checks against SPEC; this is a second transcription of it,
+``tests/test_env_cpu_kernel.py`` holds the two equal on every scenario family of the
+sweeps, and a change to the model is made in both.
 
 The C++ source is compiled on first use by :func:`torch.utils.cpp_extension.load`
 (a C++ compiler and ninja are needed; the build is cached under
@@ -17,8 +22,11 @@ The C++ source is compiled on first use by :func:`torch.utils.cpp_extension.load
 tensor code's) and calls torch itself for the one op whose rounding depends on the CPU
 (the UAV–BS distance's ``sqrt``, MKL's on an MKL build): every env's motion first, then
 ``at::sqrt_`` on the squared distances, then the rest of every env's slot.
-``tests/test_env_cpu_kernel.py`` holds it equal to the eager env on every scenario family
-of the sweeps.
+
+Where it does not run, :func:`refusal` says why and :class:`CpuKernelSlot` raises
+:class:`~uavmec.env.config.ConfigError` naming ``compile_slot``: off the CPU, above
+:data:`MAX_UAVS` UAVs, and on a torch other than :data:`VERIFIED_TORCH` (the kernel mirrors
+the roundings of ATen's CPU ops, which a torch release may change).
 """
 
 from __future__ import annotations
@@ -33,8 +41,7 @@ from types import ModuleType
 import torch
 from torch import Tensor
 
-from uavmec.env.batch_last import STATE_FEATURE_DIMS
-from uavmec.env.config import FINISH_TOL, KB_BITS, EnvConfig
+from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
 from uavmec.env.observations import hop1_rate_ref, hop2_log_ref
 from uavmec.env.state import EnvState
 
@@ -42,9 +49,38 @@ SOURCE = Path(__file__).with_name("csrc") / "slot_cpu.cpp"
 SOURCES = (SOURCE, SOURCE.with_name("uniform_cpu.cpp"))
 """The extension's sources: the slot, and the counter-based uniform sampler of
 :mod:`uavmec.env.action_sampler` (built into the same module)."""
+STATE_FEATURE_DIMS: dict[str, int] = {
+    "t": 0, "uav_xy": 2, "uav_vel": 2, "dev_xy": 2, "stage": 1, "remaining": 1,
+    "entry_work": 1, "entry_slot": 1, "owner": 1, "data_bits": 1, "cycles": 1, "gen_slot": 1,
+    "upload_gen": 1, "deliver_gen": 1, "hop2_gain": 2, "hop2_interference": 2}
+"""Trailing (per-environment) dims of each :class:`EnvState` field, in the order the kernel
+reads them."""
 NEW_STATE_FIELDS = tuple(name for name in STATE_FEATURE_DIMS if name != "dev_xy")
 """The :class:`EnvState` fields the kernel returns, in its order (it reads all of them, in
-:data:`~uavmec.env.batch_last.STATE_FEATURE_DIMS` order; the devices do not move)."""
+:data:`STATE_FEATURE_DIMS` order; the devices do not move)."""
+VERIFIED_TORCH = "2.13.0"
+"""The torch release the kernel is verified bit-equal to the eager slot on
+(``tests/test_env_cpu_kernel.py``, ``tests/test_env_reference.py``)."""
+MAX_UAVS = 64
+"""The most UAVs (``num_uavs``) the kernel's per-env bit masks hold."""
+
+
+def refusal(cfg: EnvConfig, device: torch.device | str = "cpu") -> str | None:
+    """Why the kernel cannot run ``cfg`` on ``device`` (the message of the
+    :class:`ConfigError` naming ``compile_slot``), or ``None`` where it can."""
+    device = torch.device(device)
+    if device.type != "cpu":
+        return (f"the C++ kernel runs on the CPU only, not on {device}; use compile_slot=false "
+                "(the eager env runs on any device)")
+    if cfg.num_uavs > MAX_UAVS:
+        return (f"the C++ kernel covers at most {MAX_UAVS} UAVs, got num_uavs={cfg.num_uavs}; "
+                "use compile_slot=false")
+    version = torch.__version__.split("+")[0]
+    if version != VERIFIED_TORCH:
+        return (f"the C++ kernel is verified bit-equal to the eager env on torch "
+                f"{VERIFIED_TORCH} only, this is torch {torch.__version__}; install "
+                f"torch=={VERIFIED_TORCH} or use compile_slot=false")
+    return None
 INFO_KEYS = ("delivered", "collisions", "hop1_uav", "hop2_alloc", "hop2_power_w", "hop2_bits",
              "uav_backlog_cycles", "hop2_backlog_bits", "bs_backlog_cycles")
 """The slot's info entries, in the order of :meth:`TwoHopAoIEnv.simulate_slot`."""
@@ -142,10 +178,16 @@ class CpuKernelSlot:
     returns the batch-first ``(state, info, flat)`` of ``_transition``, the same keys
     in the same order. Observations are computed in float32 and rounded once to
     ``obs_dtype`` (as the eager env does), by the kernel as it writes them.
+
+    Raises :class:`ConfigError` naming ``compile_slot`` where the kernel does not run
+    (:func:`refusal`: ``device`` not the CPU, too many UAVs, another torch).
     """
 
     def __init__(self, cfg: EnvConfig, *, bs_xy: tuple[float, float],
-                 obs_dtype: torch.dtype) -> None:
+                 obs_dtype: torch.dtype, device: torch.device | str = "cpu") -> None:
+        reason = refusal(cfg, device)
+        if reason is not None:
+            raise ConfigError("compile_slot", reason)
         self.cfg = cfg
         self.obs_dtype = obs_dtype
         self._ints, self._floats = kernel_params(cfg, bs_xy, obs_dtype)
@@ -183,5 +225,6 @@ class CpuKernelSlot:
         return state, info, result
 
 
-__all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "NEW_STATE_FIELDS", "OBS_CODES", "SOURCES",
-           "kernel_params", "load_kernel", "missing_toolchain"]
+__all__ = ["CFLAGS", "CpuKernelSlot", "INFO_KEYS", "MAX_UAVS", "NEW_STATE_FIELDS", "OBS_CODES",
+           "SOURCES", "STATE_FEATURE_DIMS", "VERIFIED_TORCH", "kernel_params", "load_kernel",
+           "missing_toolchain", "refusal"]

@@ -16,7 +16,6 @@ from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from uavmec.env.action_sampler import ACTIONS, CounterStream
-from uavmec.env.batch_last import BatchLastSlot
 from uavmec.env.cpu_kernel import CpuKernelSlot
 from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
 from uavmec.env.observations import backlogs, bs_observation, global_state, uav_observation
@@ -28,11 +27,6 @@ from uavmec.physics import (allocate_subcarriers, bs_cpu_shares, channel_gain, f
                             nearest_uav, sic_interference, split_power, uav_bs_distance)
 
 INFO_KEYS = ("aoi_uav", "aoi_bs", "delivered", "uav_pos", "collisions")
-BATCH_LAST_MIN_ENVS = 64
-"""From this many envs, ``compile_slot="inductor"`` (and ``True`` off the CPU) compiles
-the batch-last slot (:mod:`uavmec.env.batch_last`: 1.47x the batch-first compiled slot at
-B = 4096, 1.05x at B = 64); below, the batch-first slot, whose fewer per-call layout
-steps make it faster at B = 1 (1.3x). Measured in docs/performance.md."""
 OBSERVATION_KEYS = ("uav.observation", "bs.observation", "state")
 """The flat keys (:meth:`TwoHopAoIEnv.step_tensors`) that ``obs_dtype`` applies to."""
 OBS_DTYPES: dict[str, torch.dtype] = {"float32": torch.float32, "float16": torch.float16,
@@ -40,26 +34,12 @@ OBS_DTYPES: dict[str, torch.dtype] = {"float32": torch.float32, "float16": torch
 """Accepted ``obs_dtype`` values, by name."""
 
 
-FAST_SLOTS = ("kernel", "inductor")
-"""The fast mode's slots, by name: ``kernel``, the C++ loop over environments of
-:mod:`uavmec.env.cpu_kernel` (CPU only); ``inductor``, the slot ``torch.compile``d
-(:mod:`uavmec.env.batch_last` from :data:`BATCH_LAST_MIN_ENVS` envs)."""
-
-
-def fast_slot(compile_slot: bool | str, device: torch.device) -> str | None:
-    """The slot ``compile_slot`` selects on ``device``: ``None`` (eager) or a :data:`FAST_SLOTS`
-    name; ``True`` is ``kernel`` on the CPU and ``inductor`` elsewhere. Anything else, or
-    ``kernel`` off the CPU, raises :class:`ConfigError` naming ``compile_slot``."""
-    if compile_slot is False:
-        return None
-    if compile_slot is True:
-        return "kernel" if device.type == "cpu" else "inductor"
-    if isinstance(compile_slot, str) and compile_slot in FAST_SLOTS:
-        if compile_slot == "kernel" and device.type != "cpu":
-            raise ConfigError("compile_slot", f"'kernel' runs on the CPU only, not on {device}; "
-                                              "use true or 'inductor'")
+def check_compile_slot(compile_slot: bool) -> bool:
+    """``compile_slot`` as a bool (``True``: the C++ kernel of :mod:`uavmec.env.cpu_kernel`),
+    or :class:`ConfigError` naming ``compile_slot`` for anything but ``True`` and ``False``."""
+    if compile_slot is True or compile_slot is False:
         return compile_slot
-    raise ConfigError("compile_slot", f"must be true, false or one of {list(FAST_SLOTS)}, "
+    raise ConfigError("compile_slot", "must be true (the C++ CPU kernel) or false (eager), "
                                       f"got {compile_slot!r}")
 
 
@@ -102,17 +82,14 @@ class TwoHopAoIEnv(EnvBase):
         device: torch device.
         validate_actions: check action shapes and finiteness every step (a host sync on CUDA).
         compile_slot: the fast mode: the whole step (slot simulation, observations,
-            rewards, done flags: :meth:`step_tensors`) as one compiled pure function,
-            and the output TensorDict built without per-step checks. ``True``: on the
-            CPU the C++ loop over environments of :mod:`uavmec.env.cpu_kernel`
-            (``"kernel"``), elsewhere ``"inductor"``: the step ``torch.compile``d, with
-            the hop-1/hop-2 rankings counted pairwise instead of sorted so that it
-            fuses into one graph; from :data:`BATCH_LAST_MIN_ENVS` envs that graph is
-            the batch-last transcription (:mod:`uavmec.env.batch_last`). Either name
-            may be given (:data:`FAST_SLOTS`). Same AoI, rewards and observations as
-            eager (``tests/test_env_fast.py``, ``tests/test_env_cpu_kernel.py``); the
-            first step builds the kernel or compiles the graph (a C++ compiler is
-            needed on the CPU; the kernel's build is cached). Not named
+            rewards, done flags: :meth:`step_tensors`) by the C++ loop over environments
+            of :mod:`uavmec.env.cpu_kernel`, and the output TensorDict built without
+            per-step checks. Same AoI, rewards and observations as eager
+            (``tests/test_env_fast.py``, ``tests/test_env_cpu_kernel.py``); the first step
+            builds the kernel (a C++ compiler and ninja are needed; the build is cached).
+            CPU only, at most :data:`~uavmec.env.cpu_kernel.MAX_UAVS` UAVs, on torch
+            :data:`~uavmec.env.cpu_kernel.VERIFIED_TORCH`: elsewhere, or for anything but
+            ``True``/``False``, :class:`ConfigError` naming ``compile_slot``. Not named
             ``compile``: TorchRL's EnvBase takes that keyword to compile the whole
             ``step_and_maybe_reset``, TensorDict plumbing included.
         obs_dtype: floating dtype of the observations and the global state
@@ -148,7 +125,7 @@ class TwoHopAoIEnv(EnvBase):
                  obs_dtype: torch.dtype | str = torch.float32, rng: str = "torch") -> None:
         if isinstance(batch_size, int):
             batch_size = (batch_size,)
-        slot = fast_slot(compile_slot, torch.device(device))
+        compile_slot = check_compile_slot(compile_slot)
         obs_dtype = observation_dtype(obs_dtype)
         generator = env_rng(rng, torch.device(device))
         super().__init__(device=device, batch_size=torch.Size(batch_size))
@@ -165,21 +142,9 @@ class TwoHopAoIEnv(EnvBase):
         self._set_seed(seed)
         self._state: EnvState | None = None
         self._info: dict[str, Tensor] | None = None
-        self.fast_slot = slot
-        self._compiled = slot is not None
-        self._ranking = "pairwise" if self._compiled else "sort"
-        self._transition_fn = self._transition
-        self.batch_last = (slot == "inductor"
-                           and self.batch_size.numel() >= BATCH_LAST_MIN_ENVS)
-        if slot == "kernel":  # the C++ loop over environments
-            self._transition_fn = CpuKernelSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype)
-        elif self.batch_last:  # the batch-last transcription of the slot, compiled
-            self._fast_slot = BatchLastSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype,
-                                            compile=True)
-            self._transition_fn = self._fast_slot
-        elif slot == "inductor":  # few envs: this slot, compiled (less per-call work)
-            self._transition_fn = torch.compile(self._transition, dynamic=False,
-                                                fullgraph=True)
+        # the fast mode's slot (the C++ kernel), or None: the eager reference, _transition
+        self._kernel = (CpuKernelSlot(cfg, bs_xy=self._bs_xy, obs_dtype=obs_dtype,
+                                      device=self.device) if compile_slot else None)
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self) -> None:
@@ -392,7 +357,7 @@ class TwoHopAoIEnv(EnvBase):
         flat = self.step_tensors(tensordict.get(("uav", "action")),
                                  tensordict.get(("bs", "action")))
         truncated = flat.pop("truncated")
-        if self._compiled:
+        if self._kernel is not None:
             return self._to_tensordict_unchecked(flat, torch.zeros_like(truncated), truncated)
         out = self._to_tensordict(flat)
         self._write_done(out, torch.zeros_like(truncated), truncated)
@@ -408,7 +373,7 @@ class TwoHopAoIEnv(EnvBase):
         ``tests/test_env_specs.py`` holds the output equal to TorchRL's processed one. With
         ``run_type_checks`` on, TorchRL's processing runs.
         """
-        if self._compiled and not self.run_type_checks:
+        if self._kernel is not None and not self.run_type_checks:
             return next_tensordict
         return super()._step_proc_data(next_tensordict)
 
@@ -442,8 +407,9 @@ class TwoHopAoIEnv(EnvBase):
         if self.validate_actions:
             self._check_actions(uav_action, bs_action)
         randomness = self.draw_slot_randomness()
-        state, info, flat = self._transition_fn(self._state, uav_action.to(self.dtype),
-                                                bs_action.to(self.dtype), randomness)
+        transition = self._transition if self._kernel is None else self._kernel
+        state, info, flat = transition(self._state, uav_action.to(self.dtype),
+                                       bs_action.to(self.dtype), randomness)
         self._state, self._info = state, info
         return flat
 
@@ -461,7 +427,8 @@ class TwoHopAoIEnv(EnvBase):
         """Advance every environment by one slot (SPEC §9 "Order of one step").
 
         A pure function of its inputs: the RNG is consumed only by
-        :meth:`draw_slot_randomness` (so the slot can be ``torch.compile``d).
+        :meth:`draw_slot_randomness`. The reference the C++ kernel of the fast mode
+        (:mod:`uavmec.env.cpu_kernel`) is held equal to.
 
         Args:
             s: state at the start of slot t.
@@ -492,8 +459,7 @@ class TwoHopAoIEnv(EnvBase):
 
         # 1. move the UAVs
         uav_xy, blocked = move_uavs(s.uav_xy, move, max_step=c.max_step_m, area=c.area_m,
-                                    min_separation=c.min_separation_m,
-                                    early_exit=not self._compiled)
+                                    min_separation=c.min_separation_m)
         uav_vel = (uav_xy - s.uav_xy) / c.max_step_m
 
         # 2. hop-1 eligibility and matching with the new positions
@@ -504,8 +470,7 @@ class TwoHopAoIEnv(EnvBase):
         uploading = s.stage == STAGE_UPLOAD
         lock_ok = (s.owner < 0).unsqueeze(-2) | (s.owner.unsqueeze(-2) == uav_ids.unsqueeze(-1))
         eligible = uploading.unsqueeze(-2) & covered & lock_ok
-        hop1_uav = hop1_match(uav_score, eligible, num_subcarriers=c.hop1_subcarriers,
-                              ranking=self._ranking)
+        hop1_uav = hop1_match(uav_score, eligible, num_subcarriers=c.hop1_subcarriers)
         served1 = hop1_uav >= 0
         rate_dev = torch.gather(rate1, -2, hop1_uav.clamp_min(0).unsqueeze(-2)).squeeze(-2)
         owner = torch.where(served1, hop1_uav, s.owner)  # the lock
@@ -514,8 +479,7 @@ class TwoHopAoIEnv(EnvBase):
         holding = s.stage == STAGE_FORWARD
         owner_hot = s.owner.unsqueeze(-2) == uav_ids.unsqueeze(-1)  # [*B, M, K]
         holders = (owner_hot & holding.unsqueeze(-2)).any(-1)
-        alloc = allocate_subcarriers(bs_score, holders, noma_users=c.noma_users,
-                                     ranking=self._ranking)
+        alloc = allocate_subcarriers(bs_score, holders, noma_users=c.noma_users)
         if c.fading:
             fade = -torch.log1p(-fade_u)  # X ~ Exp(1)
         else:
@@ -617,21 +581,15 @@ class TwoHopAoIEnv(EnvBase):
     def _transition(self, s: EnvState, uav_a: Tensor, bs_a: Tensor,
                     randomness: tuple[Tensor, Tensor]
                     ) -> tuple[EnvState, dict[str, Tensor], dict[str, Tensor]]:
-        """One slot and its observation: a pure function of its inputs.
+        """One slot and its observation: a pure function of its inputs (the eager step).
 
-        Eager, the hop-1 rates and coverage at the new positions, computed by the
-        slot, are reused by the UAV observation (11 % faster at B = 4096); compiled
-        (``compile_slot="inductor"`` with fewer than :data:`BATCH_LAST_MIN_ENVS` envs),
-        recomputing them inside the fused graph measured faster, so they are dropped
-        and recomputed. The other fast slots give the same values from their own
-        transcriptions: :class:`~uavmec.env.batch_last.BatchLastSlot` (``"inductor"``
-        from :data:`BATCH_LAST_MIN_ENVS` envs) and
-        :class:`~uavmec.env.cpu_kernel.CpuKernelSlot` (``"kernel"``, ``True`` on the CPU).
+        The hop-1 rates and coverage at the new positions, computed by the slot, are
+        reused by the UAV observation (11 % faster at B = 4096). The fast mode's
+        :class:`~uavmec.env.cpu_kernel.CpuKernelSlot` gives the same values from its own
+        transcription.
         """
         state, info = self.simulate_slot(s, uav_a, bs_a, randomness)
         reuse = {"hop1_bits": info.pop("_hop1_bits"), "covered": info.pop("_covered")}
-        if self._compiled:
-            reuse = None
         flat = self.observe_tensors(state, info, reward=True, reuse=reuse)
         c = self.cfg
         if c.shaping != "none":
@@ -671,7 +629,7 @@ class TwoHopAoIEnv(EnvBase):
                                  truncated: Tensor) -> TensorDict:
         """:meth:`_to_tensordict` plus :meth:`_write_done` without TensorDict's shape checks.
 
-        The fast mode's output: every shape is fixed by the compiled step, so the
+        The fast mode's output: every shape is fixed by the kernel, so the
         per-entry validation of ``TensorDict(...)``/``set`` is skipped.
         """
         c, bs = self.cfg, tuple(self.batch_size)

@@ -28,7 +28,7 @@ def displacement(move: Tensor, *, max_step: float) -> Tensor:
 
 
 def move_uavs(uav_xy: Tensor, move: Tensor, *, max_step: float, area: float,
-              min_separation: float, early_exit: bool = True) -> tuple[Tensor, Tensor]:
+              min_separation: float) -> tuple[Tensor, Tensor]:
     """Apply one slot of motion with the collision rule (SPEC §9, step 1).
 
     The proposed position is the old one plus :func:`displacement`, clipped to
@@ -36,9 +36,6 @@ def move_uavs(uav_xy: Tensor, move: Tensor, *, max_step: float, area: float,
     ``min_separation`` to another UAV's current position (proposed, or old if it
     already reverted) reverts to its old position — violations are evaluated
     simultaneously and every UAV involved reverts, even one that proposed no move.
-
-    ``early_exit=False`` always runs M rounds (same result, no host sync: for
-    ``torch.compile`` and CUDA graphs).
 
     Returns:
         ``(new_xy [*B, M, 2], blocked [*B, M] bool)``; blocked UAVs pay the penalty.
@@ -51,7 +48,7 @@ def move_uavs(uav_xy: Tensor, move: Tensor, *, max_step: float, area: float,
     for _ in range(num_uavs):
         dist = horizontal_distance(pos, pos)
         violation = ((dist < min_separation) & ~eye).any(dim=-1)
-        if early_exit and not bool(violation.any()):
+        if not bool(violation.any()):
             break
         blocked = blocked | violation
         pos = torch.where(blocked.unsqueeze(-1), uav_xy, proposed)

@@ -31,20 +31,7 @@ def hop1_rates(uav_xy: Tensor, dev_xy: Tensor, *, altitude: float, beta0: float,
     return gain, bits
 
 
-RANKINGS = ("sort", "pairwise")
-"""How :func:`hop1_match` and :func:`~uavmec.physics.hop2.allocate_subcarriers` rank:
-``sort`` (stable sorts, the default) or ``pairwise`` (count, for each item, the items
-ordered before it: the same ranks, as elementwise ops and sums that ``torch.compile``
-fuses into one kernel instead of falling back to ``aten.sort``)."""
-
-
-def check_ranking(ranking: str) -> None:
-    if ranking not in RANKINGS:
-        raise ValueError(f"ranking must be one of {RANKINGS}, got {ranking!r}")
-
-
-def hop1_match(score: Tensor, eligible: Tensor, *, num_subcarriers: int,
-               ranking: str = "sort") -> Tensor:
+def hop1_match(score: Tensor, eligible: Tensor, *, num_subcarriers: int) -> Tensor:
     """Greedy matching of devices to UAVs on F shared subcarriers (SPEC §4).
 
     Eligible pairs are ranked by UAV m's score for device k, descending, ties by
@@ -57,7 +44,6 @@ def hop1_match(score: Tensor, eligible: Tensor, *, num_subcarriers: int,
         score: ``[*B, M, K]`` priorities (any real).
         eligible: ``[*B, M, K]`` bool.
         num_subcarriers: F.
-        ranking: ``"sort"`` or ``"pairwise"`` (:data:`RANKINGS`; identical results).
 
     Returns:
         ``[*B, K]`` long: the UAV serving each device this slot, −1 if none.
@@ -66,18 +52,6 @@ def hop1_match(score: Tensor, eligible: Tensor, *, num_subcarriers: int,
     masked = torch.where(eligible, score, torch.full_like(score, neg_inf))
     best_score, best_uav = masked.max(dim=-2)  # first maximum → lowest UAV index
     has_pair = eligible.any(dim=-2)
-    check_ranking(ranking)
-    if ranking == "pairwise":
-        # rank_k = #devices j before k in the order (−score, m, k)
-        s_j, s_k = best_score.unsqueeze(-1), best_score.unsqueeze(-2)  # [.., j, k]
-        m_j, m_k = best_uav.unsqueeze(-1), best_uav.unsqueeze(-2)
-        k_idx = torch.arange(score.shape[-1], device=score.device)
-        before = (s_j > s_k) | ((s_j == s_k) & ((m_j < m_k) | ((m_j == m_k)
-                                                             & (k_idx.unsqueeze(-1)
-                                                                < k_idx.unsqueeze(-2)))))
-        rank = before.sum(dim=-2)
-        chosen = has_pair & (rank < num_subcarriers)
-        return torch.where(chosen, best_uav, torch.full_like(best_uav, -1))
     # Lexicographic order (−score, m, k): stable sort by m, then stable sort by −score;
     # the initial order is by k.
     order = torch.sort(best_uav, dim=-1, stable=True).indices

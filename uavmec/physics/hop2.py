@@ -8,8 +8,6 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-from uavmec.physics.hop1 import check_ranking
-
 
 def uav_bs_distance(uav_xy: Tensor, *, altitude: float, bs_xy: tuple[float, float],
                     bs_height: float) -> Tensor:
@@ -24,8 +22,7 @@ def channel_gain(distance: Tensor, fading: Tensor, *, beta0: float) -> Tensor:
     return beta0 / distance.pow(2).unsqueeze(-1) * fading
 
 
-def allocate_subcarriers(score: Tensor, holders: Tensor, *, noma_users: int,
-                         ranking: str = "sort") -> Tensor:
+def allocate_subcarriers(score: Tensor, holders: Tensor, *, noma_users: int) -> Tensor:
     """ζ_{m,l}: on each subcarrier the ``noma_users`` best-scored holders (SPEC §6).
 
     Only UAVs holding a stage-2 task (``holders [*B, M]``) compete; ranking is by
@@ -35,23 +32,12 @@ def allocate_subcarriers(score: Tensor, holders: Tensor, *, noma_users: int,
     Args:
         score: ``[*B, M, L]`` BS scores.
         holders: ``[*B, M]`` bool.
-        ranking: ``"sort"`` or ``"pairwise"`` (:data:`~uavmec.physics.hop1.RANKINGS`;
-            identical results).
 
     Returns:
         ``[*B, M, L]`` bool allocation.
     """
-    check_ranking(ranking)
     neg_inf = torch.finfo(score.dtype).min
     masked = torch.where(holders.unsqueeze(-1), score, torch.full_like(score, neg_inf))
-    if ranking == "pairwise":
-        # rank_m = #UAVs j before m on the subcarrier: higher score, ties to the lower index
-        s_j = masked.unsqueeze(-2)                              # [.., j, 1, L]
-        s_m = masked.unsqueeze(-3)                              # [.., 1, m, L]
-        idx = torch.arange(score.shape[-2], device=score.device)
-        lower = (idx.unsqueeze(-1) < idx.unsqueeze(-2)).unsqueeze(-1)  # [j, m, 1]: j < m
-        rank = ((s_j > s_m) | ((s_j == s_m) & lower)).sum(dim=-3)
-        return holders.unsqueeze(-1) & (rank < noma_users)
     order = torch.sort(masked, dim=-2, descending=True, stable=True).indices
     rank = torch.empty_like(order)
     ar = torch.arange(order.shape[-2], device=order.device).unsqueeze(-1).expand_as(order)

@@ -1,15 +1,14 @@
 // The fast mode's CPU slot: SPEC §3–§9 and the observations, 16 (or 8) environments at a time.
 //
-// A third transcription of TwoHopAoIEnv._transition (uavmec/env/two_hop.py, the
-// reference; uavmec/env/batch_last.py is the second). It walks the batch in blocks of
+// A second transcription of TwoHopAoIEnv._transition (uavmec/env/two_hop.py, the
+// reference, with uavmec/physics). It walks the batch in blocks of
 // W environments, one per lane of a vector (W = 16 with AVX-512F, a 512-bit vector, else 8,
 // 256-bit): every scalar of the slot is a vector of W floats or int32s (GCC vector types),
 // so one instruction does the op for W environments. A block's state, actions and
 // randomness are transposed into tiles [feature][lane], its intermediates (≈ 7.5 kB per
 // env) stay in L1/L2, and each output is written once, transposed back to the env's
-// batch-first layout (every float and int64 output streamed past the caches); the compiled
-// tensor graphs materialise ≈ 77 full-batch intermediates per step instead
-// (docs/performance.md). Same operation order as the tensor code where float32 rounding
+// batch-first layout (every float and int64 output streamed past the caches;
+// docs/performance.md). Same operation order as the tensor code where float32 rounding
 // could differ; built with -ffp-contract=off so that no multiply-add is fused. Held equal
 // to the eager env by tests/test_env_cpu_kernel.py.
 //
