@@ -181,3 +181,13 @@ def test_a_new_training_record_states_its_options(tmp_path):
     assert options["n_step"] == 2 and options["use_local_critics"] is True  # smoke: paper's
     assert options["policy_delay"] == 2 and options["tau"] == 0.01
     assert None not in (options[k] for k in ("gamma", "actor_lr", "critic_arch", "prior"))
+
+
+def test_fast_expansion_keeps_hydra_overrides():
+    """``hydra.searchpath`` (configs outside conf/, docs/guides/add-a-figure.md) composes into
+    the fast expansion as into Hydra's own (exact) one."""
+    example = ROOT / "docs" / "examples" / "conf"
+    over = [f"hydra.searchpath=[file://{example}]", "seed=0,1"]
+    fast = R.expand_experiment("speed_vs_aoi", over)
+    exact = R.expand(["+experiment=speed_vs_aoi", *over], exact=True)
+    assert fast and [j.key for j in fast] == [j.key for j in exact]

@@ -320,13 +320,16 @@ def expand(overrides: Sequence[str] = (), *, config_name: str = "sweep",
                 cfg = compose(config_name, overrides=list(job_overrides))
             else:
                 ovs = parser.parse_overrides(list(job_overrides))
-                is_group = [o.package is not None or o.key_or_group in groups for o in ovs]
+                # what changes the composition itself: group choices and hydra overrides
+                # (hydra.searchpath finds configs outside conf/)
+                is_group = [o.package is not None or o.key_or_group in groups
+                            or o.is_hydra_override() for o in ovs]
                 gkey = tuple(o.input_line for o, g in zip(ovs, is_group) if g)
                 if gkey not in cache:
                     cache[gkey] = compose(config_name, overrides=list(gkey))
                 cfg = copy.deepcopy(cache[gkey])
                 ConfigLoaderImpl._apply_overrides_to_config(
-                    [o for o, g in zip(ovs, is_group) if not g and not o.is_hydra_override()], cfg)
+                    [o for o, g in zip(ovs, is_group) if not g], cfg)
             jobs.append(Job(tuple(job_overrides), spec_from_cfg(cfg)))
     return jobs
 
