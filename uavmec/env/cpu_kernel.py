@@ -59,8 +59,9 @@ NEW_STATE_FIELDS = tuple(name for name in STATE_FEATURE_DIMS if name != "dev_xy"
 """The :class:`EnvState` fields the kernel returns, in its order (it reads all of them, in
 :data:`STATE_FEATURE_DIMS` order; the devices do not move)."""
 VERIFIED_TORCH = "2.13.0"
-"""The torch release the kernel is verified bit-equal to the eager slot on
-(``tests/test_env_cpu_kernel.py``, ``tests/test_env_reference.py``)."""
+"""The torch release the kernel is verified on: equal to the eager slot, integers and flags
+exactly, floats to float32 roundings (``tests/test_env_cpu_kernel.py``), and the reference
+traces (``tests/test_env_reference.py``)."""
 MAX_UAVS = 64
 """The most UAVs (``num_uavs``) the kernel's per-env bit masks hold."""
 
@@ -77,9 +78,9 @@ def refusal(cfg: EnvConfig, device: torch.device | str = "cpu") -> str | None:
                 "use compile_slot=false")
     version = torch.__version__.split("+")[0]
     if version != VERIFIED_TORCH:
-        return (f"the C++ kernel is verified bit-equal to the eager env on torch "
-                f"{VERIFIED_TORCH} only, this is torch {torch.__version__}; install "
-                f"torch=={VERIFIED_TORCH} or use compile_slot=false")
+        return (f"the C++ kernel mirrors ATen's CPU roundings and is verified against the "
+                f"eager env on torch {VERIFIED_TORCH} only, this is torch {torch.__version__}; "
+                f"install torch=={VERIFIED_TORCH} or use compile_slot=false")
     return None
 INFO_KEYS = ("delivered", "collisions", "hop1_uav", "hop2_alloc", "hop2_power_w", "hop2_bits",
              "uav_backlog_cycles", "hop2_backlog_bits", "bs_backlog_cycles")
