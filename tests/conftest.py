@@ -46,7 +46,7 @@ _KERNEL_BUILD_ERROR: list[str] = []
 
 
 @pytest.fixture
-def needs_kernel(needs_compile) -> None:
+def needs_kernel() -> None:
     """Skip, naming the reason, where the C++ CPU slot (``compile_slot=True`` on the CPU,
     :mod:`uavmec.env.cpu_kernel`) cannot be built here: no C++ compiler or no ninja. Where
     both are there, a failing build is an error of the test, not a skip (a compile error in
