@@ -6,9 +6,9 @@ updates per second for each (algorithm, network size) asked for.
 
 ``--learning`` picks the learner options: ``default`` (``make_learner``'s own defaults:
 MLP actors and critics, what the bench measured before the learning work), ``quick``
-(the ``quick`` profile's ``learning`` block: device critic, cell move head, n-step, …:
-what ``make train`` runs) or ``quick_prior`` (``algo.prior=greedy``: the profile's
-``prior_learning`` block on top). The critic warm-up is skipped, so actor steps are
+(``conf/learning/cpu.yaml``, the quick profile's track: device critic, cell move head,
+n-step, …: what ``make train`` runs) or ``quick_prior`` (``conf/learning/cpu_prior.yaml``:
+the greedy prior's residual). The critic warm-up is skipped, so actor steps are
 timed too.
 
 Usage::
@@ -70,17 +70,11 @@ def learner_options(algo: str, learning: str) -> tuple[EnvConfig, dict[str, Any]
     cfg = EnvConfig()
     if learning == "default":
         return cfg, {}
-    from omegaconf import OmegaConf
+    from uavmec.training.config import options_of, yaml_values
+    from uavmec.training.loop import learner_keywords, training_env_config
 
-    from uavmec.training.loop import (Profile, learner_keywords, resolve_learning,
-                                      training_env_config)
-
-    profile = Profile.from_dict(OmegaConf.to_container(
-        OmegaConf.load(ROOT / "conf" / "profile" / "quick.yaml")))
-    algo_cfg: dict[str, Any] = {"name": algo}
-    if learning == "quick_prior":
-        algo_cfg["prior"] = "greedy"
-    resolved = resolve_learning(algo_cfg, profile)  # as uavmec.training.loop.train does
+    track = {"quick": "cpu", "quick_prior": "cpu_prior"}[learning]
+    resolved = options_of({"name": algo}, yaml_values("learning", track))  # as uavmec.train does
     cfg = training_env_config(cfg, resolved)
     _, hyper = learner_keywords(resolved)
     hyper["critic_warmup"] = 0

@@ -154,8 +154,9 @@ def test_results_page_from_real_tiny_records(tmp_path):
         for extra in SETTINGS:
             for algo in ("greedy", "static"):
                 jobs.append([f"algo={algo}", f"seed={seed}", *extra])
-        for algo in ("frl", "maddpg", "frl_prior", "maddpg_prior"):
+        for algo in ("frl", "maddpg"):
             jobs.append([f"algo={algo}", f"seed={seed}"])
+            jobs.append([f"algo={algo}", "learning=paper_prior", f"seed={seed}"])
     with R.compose_context():
         for over in jobs:
             cfg = compose("sweep", overrides=[*TINY, f"results_dir={tmp_path}",

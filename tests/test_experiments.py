@@ -75,10 +75,9 @@ def test_experiment_composes_with_sweeper_params(name):
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_experiment_expands_to_intended_runs(name, plan):
     axes, want = EXPECTED[name]
-    jobs = plan[name]
+    jobs = list({j.key: j for j in plan[name]}.values())  # a heuristic ignores `learning`
     assert len(jobs) == len(want)
-    assert {tup(j, axes) for j in jobs} == want
-    assert len({j.key for j in jobs}) == len(jobs)  # different configs, different keys
+    assert {tup(j, axes) for j in jobs} == want  # different configs, different keys
     # everything not on an axis is the default scenario
     for j in jobs:
         env = j.spec.env
@@ -101,8 +100,8 @@ def test_identical_runs_share_a_key(plan):
     def key(name, algo, seed, **env):
         hits = [j for j in plan[name] if j.spec.policy == algo and j.spec.seed == seed
                 and all(getattr(j.spec.env, k) == v for k, v in env.items())]
-        assert len(hits) == 1, (name, algo, env)
-        return hits[0].key
+        assert len({j.key for j in hits}) == 1, (name, algo, env)  # fig. 8: a heuristic's
+        return hits[0].key  # two jobs (one per learning track) are one run
 
     for algo in ("frl", "maddpg", "greedy"):
         default = key("fig1_rewards", algo, 0)
@@ -124,12 +123,13 @@ def test_identical_runs_share_a_key(plan):
         "frl": 42, "maddpg": 33, "frl+prior": 9, "maddpg+prior": 9}
 
 
-def test_prior_options_are_the_learner_with_the_greedy_prior():
+def test_prior_tracks_are_the_learner_with_the_greedy_prior():
     over = ["profile=smoke", "seed=2"]
-    for name, base in R.PRIOR_ALGOS.items():
-        job = R.expand([f"algo={name}", *over])[0]
+    for base in R.LEARNED_ALGOS:
+        job = R.expand([f"algo={base}", "learning=paper_prior", *over])[0]
         assert job.spec.algo == base and job.spec.policy == f"{base}+prior"
-        assert job.key == R.expand([f"algo={base}", "algo.prior=greedy", *over])[0].key
+        assert job.spec.learning == "paper_prior"
+        assert job.key == R.expand([f"algo={base}", "learning.prior=greedy", *over])[0].key
         assert job.key != R.expand([f"algo={base}", *over])[0].key
 
 

@@ -19,7 +19,7 @@ from uavmec.objectives import fake_batch
 from uavmec.policies import make_heuristic
 from uavmec.policies.prior import with_prior
 from uavmec.training.learner import make_learner
-from uavmec.training.loop import Profile, _to_replay, make_multistep, resolve_learning
+from uavmec.training.loop import Profile, _to_replay, make_multistep
 
 CFG = EnvConfig(num_uavs=3, num_devices=4, hop2_subcarriers=2)
 NET = NetworkConfig(actor_hidden=(16, 16), local_critic_hidden=(16,), global_critic_hidden=(16,))
@@ -244,41 +244,51 @@ def test_target_update_per_critic_step_and_critic_warmup() -> None:
         assert (not _td_equal(t0, other.loss.target_global_critic_params)) == moved
 
 
-def test_profile_learning_fills_null_algo_keys_only() -> None:
-    profile = Profile.from_dict({
-        "name": "x", "net": {}, "num_envs": 1, "steps_per_iter": 1, "iterations": 1,
-        "warmup_iters": 0, "updates_per_iter": 1, "batch_size": 1, "buffer_size": 1, "tau": 0.1,
-        "noise": {"sigma_init": 0.1, "sigma_end": 0.0}, "eval_every": 1, "eval_episodes": 1,
-        "checkpoint_every": 1, "learning": {"n_step": 5, "gamma": 0.95}})
-    algo = resolve_learning({"name": "frl", "n_step": None, "gamma": 0.9, "prior": None},
-                            profile)
-    assert algo == {"name": "frl", "n_step": 5, "gamma": 0.9}
-    with pytest.raises(Exception, match="profile.learning.nstep"):
-        Profile.from_dict({**profile.__dict__, "learning": {"nstep": 3}})
-    assert math.isfinite(profile.tau)
+def test_learning_tracks_are_complete_and_typed() -> None:
+    """Every learning track states every option (one value per key, no null) and the tracks
+    differ only where their YAML says so; a wrong type or an unknown key is refused by name."""
+    from hydra import compose
+
+    from uavmec.experiments.runs import compose_context
+    from uavmec.training.config import LEARNING_KEYS, options_of, yaml_values
+
+    paper, cpu, prior = (yaml_values("learning", n) for n in ("paper", "cpu", "cpu_prior"))
+    for track in (paper, cpu, prior):
+        assert set(track) - {"name"} == set(LEARNING_KEYS)
+        assert None not in track.values()
+    assert {k for k in cpu if cpu[k] != paper[k]} - {"name"} == {
+        "uav_reward", "gamma", "n_step", "reward_centering", "critic_layernorm",
+        "target_update", "critic_warmup", "score_head", "move_head", "critic_arch",
+        "prefill_greedy", "prefill_random", "use_local_critics"}
+    assert {k: prior[k] for k in prior if prior[k] != cpu[k] and k != "name"} == {
+        "prior": "greedy", "learn": ["score"], "score_centring": True, "actor_lr": 1e-3,
+        "score_head": "cell", "critic_arch": "device_select"}
+    with compose_context():
+        quick = compose("train", overrides=["profile=quick"])
+        assert quick.learning.name == "cpu" and "learning" not in quick.profile
+        assert compose("train", overrides=["profile=smoke"]).learning.name == "paper"
+        assert compose("train", overrides=["profile=quick", "learning=paper"]).learning.gamma \
+            == paper["gamma"]
+        with pytest.raises(Exception, match="n_step"):
+            compose("train", overrides=["learning.n_step=abc"])
+        with pytest.raises(Exception, match="nstep"):
+            compose("train", overrides=["learning.nstep=3"])
+    # the merged options: FRL's structure keys only for FRL; a key in both groups is refused
+    merged = options_of({"name": "maddpg", "critic_lr": 1e-3}, cpu)
+    assert "use_local_critics" not in merged and merged["n_step"] == 5
+    assert options_of({"name": "frl"}, cpu)["use_local_critics"] is False
+    with pytest.raises(ValueError, match="gamma"):
+        options_of({"name": "frl", "gamma": 0.9}, cpu)
 
 
-def test_profile_prior_learning_applies_only_to_runs_with_a_prior() -> None:
+def test_profile_has_no_learning_options() -> None:
     base = {"name": "x", "net": {}, "num_envs": 1, "steps_per_iter": 1, "iterations": 1,
             "warmup_iters": 0, "updates_per_iter": 1, "batch_size": 1, "buffer_size": 1,
             "tau": 0.1, "noise": {"sigma_init": 0.1, "sigma_end": 0.0}, "eval_every": 1,
-            "eval_episodes": 1, "checkpoint_every": 1,
-            "learning": {"n_step": 5, "score_head": "shared"},
-            "prior_learning": {"learn": ["score"], "actor_lr": 1e-3, "score_head": "cell"}}
-    profile = Profile.from_dict(base)
-    plain = {"name": "maddpg", "prior": None, "learn": None, "actor_lr": None, "score_head": None}
-    assert resolve_learning(plain, profile) == {"name": "maddpg", "n_step": 5,
-                                                "score_head": "shared"}
-    with_prior = resolve_learning({**plain, "prior": "greedy"}, profile)
-    assert with_prior == {"name": "maddpg", "prior": "greedy", "n_step": 5, "score_head": "cell",
-                          "learn": ["score"], "actor_lr": 1e-3}
-    # an explicit algo key still wins over prior_learning
-    explicit = resolve_learning({**plain, "prior": "greedy", "learn": ["move"]}, profile)
-    assert explicit["learn"] == ["move"] and explicit["actor_lr"] == 1e-3
-    with pytest.raises(Exception, match="profile.prior_learning.lr"):
-        Profile.from_dict({**base, "prior_learning": {"lr": 1e-3}})
-    with pytest.raises(Exception, match="profile.prior_learning.prior"):
-        Profile.from_dict({**base, "prior_learning": {"prior": "greedy"}})
+            "eval_episodes": 1, "checkpoint_every": 1}
+    assert math.isfinite(Profile.from_dict(base).tau)
+    with pytest.raises(Exception, match="profile.learning"):
+        Profile.from_dict({**base, "learning": {"n_step": 3}})
 
 
 # ------------------------------------------------------------------ critic move features

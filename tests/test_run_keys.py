@@ -35,15 +35,32 @@ def test_a_new_option_at_its_neutral_value_keeps_the_records_of_a_smoke_sweep(tm
     before = {name: R.run_job(_cfg(conf, results, *over))
               for name, over in (("greedy", ("algo=greedy",)), ("frl", LEARNED_TINY))}
     assert {b["status"] for b in before.values()} == {"ran"}
-    # a new option whose default reproduces the old behaviour, added to the algo's YAML
-    path = conf / "algo" / "frl.yaml"
-    path.write_text(path.read_text() + "\nnew_trick: false   # added later\n")
-    new = R.spec_from_cfg(_cfg(conf, results, *LEARNED_TINY))
-    assert new.algo_config["new_trick"] is False
-    assert K.unknown_options("algo", new.algo_config) == ["new_trick"]  # the schema test's catch
-    assert new.key != before["frl"]["key"]  # unregistered, it would orphan the record
-    monkeypatch.setitem(K.ADDED_OPTIONS, "algo.new_trick", False)
-    assert K.unknown_options("algo", new.algo_config) == []
+    # a new option whose default reproduces the old behaviour, added to the algo's dataclass
+    # and YAML (conf/algo/frl.yaml), as docs/guides/add-an-algorithm.md says
+    import dataclasses
+
+    from uavmec.training import config as TC
+
+    @dataclasses.dataclass
+    class FRLWithTrick(TC.FRLConfig):
+        new_trick: bool = False
+
+    TC.register_algorithm("frl", FRLWithTrick)
+    try:
+        path = conf / "algo" / "frl.yaml"
+        path.write_text(path.read_text() + "\nnew_trick: false   # added later\n")
+        new = R.spec_from_cfg(_cfg(conf, results, *LEARNED_TINY))
+        assert new.algo_config["new_trick"] is False
+        assert K.unknown_options("options", new.options()) == ["new_trick"]  # the schema test
+        assert new.key != before["frl"]["key"]  # unregistered, it would orphan the record
+        monkeypatch.setitem(K.ADDED_OPTIONS, "options.new_trick", False)
+        assert K.unknown_options("options", new.options()) == []
+        _keys_survive(conf, results, before, monkeypatch)
+    finally:
+        TC.register_algorithm("frl", TC.FRLConfig)
+
+
+def _keys_survive(conf, results, before, monkeypatch):
     again = {name: R.run_job(_cfg(conf, results, *over))
              for name, over in (("greedy", ("algo=greedy",)), ("frl", LEARNED_TINY))}
     for name in before:  # the records made before are found: nothing re-runs
@@ -54,11 +71,11 @@ def test_a_new_option_at_its_neutral_value_keeps_the_records_of_a_smoke_sweep(tm
     assert other.key != before["frl"]["key"]
     assert not R.ResultStore(results).is_done(other.key)
     # a removed option is put back at the value the code now behaves as
-    monkeypatch.setitem(K.REMOVED_OPTIONS, "algo.twin_global", True)
-    spec = R.spec_from_cfg(_cfg(conf, results, *LEARNED_TINY))
-    assert K.stable_section("algo", {k: v for k, v in spec.algo_config.items()
-                                     if k != "twin_global"}) == K.stable_section(
-        "algo", spec.algo_config)
+    monkeypatch.setitem(K.REMOVED_OPTIONS, "options.twin_global", True)
+    options = R.spec_from_cfg(_cfg(conf, results, *LEARNED_TINY)).options()
+    assert K.stable_section("options", {k: v for k, v in options.items()
+                                        if k != "twin_global"}) == K.stable_section(
+        "options", options)
 
 
 def test_nested_and_typed_neutral_values(monkeypatch):
@@ -75,11 +92,10 @@ def test_nested_and_typed_neutral_values(monkeypatch):
 def test_every_option_of_every_config_has_a_key_rule(profile):
     """A new option must get a neutral value in uavmec/experiments/keys.py (ADDED_OPTIONS)
     before it is hashed, or every committed record would be orphaned silently."""
-    algos = [*R.LEARNED_ALGOS, *R.HEURISTIC_ALGOS, *R.PRIOR_ALGOS]
-    for algo in algos:
+    for algo in (*R.LEARNED_ALGOS, *R.HEURISTIC_ALGOS):
         spec = R.expand([f"algo={algo}", f"profile={profile}"])[0].spec
-        for section, node in (("algo", spec.algo_config), ("profile", spec.profile),
-                              ("env", spec.env.to_dict())):
+        first = ("options", spec.options()) if spec.learned else ("algo", spec.algo_config)
+        for section, node in (first, ("profile", spec.profile), ("env", spec.env.to_dict())):
             assert K.unknown_options(section, node) == [], (
                 f"{section} options without a key rule: add each to ADDED_OPTIONS in "
                 "uavmec/experiments/keys.py with the value that reproduces the behaviour "
@@ -176,7 +192,7 @@ def test_every_learned_record_states_every_option_it_ran():
 def test_a_new_training_record_states_its_options(tmp_path):
     from test_experiments import tiny_cfg
 
-    out = R.run_job(tiny_cfg(tmp_path, *LEARNED_TINY, "algo.n_step=2"))
+    out = R.run_job(tiny_cfg(tmp_path, *LEARNED_TINY, "learning.n_step=2"))
     options = R.ResultStore(tmp_path).load(out["key"]).extra["options"]
     assert options["n_step"] == 2 and options["use_local_critics"] is True  # smoke: paper's
     assert options["policy_delay"] == 2 and options["tau"] == 0.01
@@ -191,3 +207,24 @@ def test_fast_expansion_keeps_hydra_overrides():
     fast = R.expand_experiment("speed_vs_aoi", over)
     exact = R.expand(["+experiment=speed_vs_aoi", *over], exact=True)
     assert fast and [j.key for j in fast] == [j.key for j in exact]
+
+
+def test_version_1_records_migrate_to_the_keys_the_plan_computes(tmp_path):
+    """Key version 2 hashes the resolved options; a version-1 learned record (its profile
+    still holding the learning blocks) is renamed to the key today's plan computes for it."""
+    job = R.expand(["algo=frl", "profile=quick", "seed=0"])[0]
+    rec = json.loads(R.ResultStore(ROOT / "results").record_path(job.key).read_text())
+    assert K.migrate_v1_record(rec) == job.key
+    v1 = json.loads(json.dumps(rec))
+    v1["extra"]["profile_config"]["learning"] = {"n_step": 5, "gamma": 0.95}
+    v1["extra"]["key"] = "0123456789abcdef"
+    (tmp_path / "0123456789abcdef.json").write_text(json.dumps(v1))
+    heuristic = R.expand(["algo=greedy", "seed=0"])[0]
+    (tmp_path / f"{heuristic.key}.json").write_text(
+        R.ResultStore(ROOT / "results").record_path(heuristic.key).read_text())
+    assert K.migrate_store(tmp_path) == {"0123456789abcdef": job.key}
+    moved = json.loads((tmp_path / f"{job.key}.json").read_text())
+    assert moved["extra"]["key"] == job.key and "learning" not in moved["extra"]["profile_config"]
+    assert moved["extra"]["learning"] == "cpu" and moved["aoi_bs"] == rec["aoi_bs"]
+    assert (tmp_path / f"{heuristic.key}.json").exists()  # heuristic keys did not change
+    assert K.migrate_store(tmp_path) == {}  # idempotent

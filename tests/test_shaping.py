@@ -77,7 +77,7 @@ def test_bad_shaping_names_the_field():
         EnvConfig.from_dict(shaping="distance")
     with pytest.raises(ConfigError, match="shaping_scale"):
         EnvConfig.from_dict(shaping="coverage", shaping_scale=-1.0)
-    with pytest.raises(UsageError, match="algo.shaping"):
+    with pytest.raises(UsageError, match="learning.shaping"):
         training_env_config(EnvConfig(), {"shaping": "bogus"})
 
 

@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
-from uavmec.cli import UsageError
+from uavmec.errors import UsageError
 from uavmec.run_dirs import CHECKPOINT, first_difference, lookup
 
 __all__ = ["checkpoint_file", "load_checkpoint", "check_resume", "restore_learner",

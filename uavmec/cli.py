@@ -10,15 +10,13 @@ from typing import Any, Callable
 
 from omegaconf import DictConfig, OmegaConf
 
+from uavmec.errors import UsageError
+from uavmec.training import config as _schemas  # noqa: F401 (registers the config schemas)
 from uavmec.env.config import ConfigError, EnvConfig
 
 
 CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
 """The Hydra config directory, absolute: the apps also run in-process (tests, notebooks)."""
-
-
-class UsageError(ValueError):
-    """A bad command-line value; the message names the field and its allowed values."""
 
 
 def env_config_from(cfg: DictConfig) -> EnvConfig:

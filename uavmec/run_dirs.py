@@ -20,7 +20,7 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
-from uavmec.cli import UsageError
+from uavmec.errors import UsageError
 from uavmec.io import canonical
 
 CHECKPOINT = Path("checkpoints") / "last.pt"

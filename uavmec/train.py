@@ -29,8 +29,9 @@ from uavmec.policies import make_heuristic
 from uavmec.provenance import provenance
 from uavmec.analysis.overhead import overhead_bits
 from uavmec.run_dirs import claim_run_dir, default_run_dir, run_config
-from uavmec.training.loop import (Profile, resolve_learning, train, training_env_config,
-                                  write_metrics)
+from uavmec.errors import UsageError
+from uavmec.training.config import options_of
+from uavmec.training.loop import Profile, train, training_env_config, write_metrics
 
 
 def write_config_files(run_dir: Path, cfg: DictConfig) -> None:
@@ -57,7 +58,11 @@ def main(cfg: DictConfig) -> dict:
     env_cfg = env_config_from(cfg)
     torch.set_num_threads(threads)
     profile = Profile.from_dict(OmegaConf.to_container(cfg.profile, resolve=True))
-    algo = resolve_learning(OmegaConf.to_container(cfg.algo, resolve=True), profile)
+    try:
+        algo = options_of(OmegaConf.to_container(cfg.algo, resolve=True),
+                          OmegaConf.to_container(cfg.learning, resolve=True))
+    except ValueError as err:
+        raise UsageError(str(err)) from None
     env_cfg = training_env_config(env_cfg, algo)
     run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
     run_dir = Path(cfg.run_dir) if cfg.run_dir is not None else default_run_dir(run_cfg)
@@ -83,6 +88,7 @@ def main(cfg: DictConfig) -> dict:
     metrics = {
         **summary,
         "env": env_cfg.to_dict(), "algo_config": algo, "options": out["options"],
+        "learning": OmegaConf.to_container(cfg.learning, resolve=True).get("name"),
         "profile_config": OmegaConf.to_container(cfg.profile, resolve=True),
         "train_rewards": out["history"]["train_rewards"],
         "eval_history": out["history"]["eval"],

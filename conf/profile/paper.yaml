@@ -1,4 +1,7 @@
 # The paper's hyper-parameters (SPEC §10): 500 episodes × 100 slots, one env.
+defaults:
+  - /learning@_global_.learning: paper   # the learning options (conf/learning/); learning=… picks another
+  - _self_
 name: paper
 net: {actor_hidden: [2048, 1024, 512], local_critic_hidden: [1024, 512], global_critic_hidden: [2048, 1024], activation: relu}
 num_envs: 1
@@ -13,4 +16,3 @@ noise: {sigma_init: 0.3, sigma_end: 0.05}
 eval_every: 50
 eval_episodes: 16
 checkpoint_every: 10
-learning: {}              # SPEC §10b options: none (the paper's setting)

@@ -1,4 +1,7 @@
 # Seconds-long end-to-end check (tests); not for results.
+defaults:
+  - /learning@_global_.learning: paper   # the learning options (conf/learning/); learning=… picks another
+  - _self_
 name: smoke
 net: {actor_hidden: [32, 32], local_critic_hidden: [32, 32], global_critic_hidden: [32, 32], activation: relu}
 num_envs: 8
@@ -13,4 +16,3 @@ noise: {sigma_init: 0.3, sigma_end: 0.05}
 eval_every: 12
 eval_episodes: 8
 checkpoint_every: 6
-learning: {}              # SPEC §10b options: none (the paper's setting)

@@ -201,13 +201,11 @@ class RunRecord:
 
 def policy_of(record: RunRecord) -> str:
     """``algo``, with ``+prior`` for a learner trained as a residual on the greedy prior
-    (``algo.prior``, or the profile's ``learning.prior`` where the algo node leaves it
-    null; SPEC §10b), e.g. ``frl+prior``. Heuristics are their own name."""
+    (the ``prior`` its record states: ``extra.options``, else ``extra.algo_config``; SPEC
+    §10b), e.g. ``frl+prior``. Heuristics are their own name."""
     if record.algo not in ("frl", "maddpg"):
         return record.algo
-    prior = (record.extra.get("algo_config") or {}).get("prior")
-    if prior is None:
-        prior = ((record.extra.get("profile_config") or {}).get("learning") or {}).get("prior")
+    prior = (record.extra.get("options") or record.extra.get("algo_config") or {}).get("prior")
     if prior in (None, "none"):
         return record.algo
     return f"{record.algo}+prior" if prior == "greedy" else f"{record.algo}+{prior}-prior"

@@ -31,7 +31,7 @@ from typing import Any, Callable, Mapping, Sequence
 from omegaconf import OmegaConf
 
 from uavmec.analysis.results import RunRecord
-from uavmec.cli import UsageError
+from uavmec.errors import UsageError
 from uavmec.env.config import EnvConfig
 from uavmec.experiments.runs import CONF_DIR, ROOT, ResultStore, resolve_path
 from uavmec.io import atomic_write_text

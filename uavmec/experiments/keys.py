@@ -2,9 +2,19 @@
 
 A run record is found by its key (:mod:`uavmec.experiments.runs`): the first hex digits of
 the SHA-256 of the canonical JSON of what determines the run's result. A key must change
-when the result would change, and only then. Two tables keep it so:
+when the result would change, and only then:
 
-* :data:`ADDED_OPTIONS` — every option added after the key scheme was fixed (key version 1),
+* a **learned** run hashes (version 2, :func:`learned_payload`) its *resolved* options — the
+  algorithm's and the learning options over the learner's defaults, as its record states
+  them in ``extra.options`` — with the env, the profile's budget and sizes, the seed and the
+  evaluation seed offset; where a default is written, or which group sets an option, does
+  not change the key, only the values that ran do;
+* a **heuristic** run hashes (version 1, :func:`heuristic_payload`) its name, the env, the
+  number of evaluation episodes, the seed and the offset.
+
+Two tables keep keys stable when options come and go:
+
+* :data:`ADDED_OPTIONS` — every option added after its section's key version was fixed,
   with its **neutral value**: the value that reproduces the code from before the option
   existed. An option at its neutral value is left out of the hashed payload, so a run at the
   old behaviour hashes as it did before the option existed and its committed record is
@@ -12,21 +22,29 @@ when the result would change, and only then. Two tables keep it so:
 * :data:`REMOVED_OPTIONS` — every option removed since, with the value the code now always
   behaves as; it is put back into the payload, so removing an option orphans nothing either.
 
-:data:`KEY_SCHEMA` names the options of version 1. ``tests/test_experiments.py`` checks that
-every option a composed config has is in the schema or in :data:`ADDED_OPTIONS`, so a new
-option without a neutral value fails a test instead of orphaning every record silently.
+:data:`KEY_SCHEMA` names each section's options at its key version;
+``tests/test_run_keys.py`` checks that every option a composed config has is in the schema
+or in :data:`ADDED_OPTIONS`, so a new option without a neutral value fails a test instead of
+orphaning every record silently.
 
 A change that **should** orphan the records (the code now gives other numbers for the same
-config) bumps :data:`KEY_VERSION` in :mod:`uavmec.experiments.runs` on purpose, says so in
-its commit, and regenerates the records (``make check-records`` shows which moved).
+config) bumps the key version on purpose, says so in its commit, migrates or regenerates the
+records (``make check-records`` shows which moved). Version 1 → 2 of learned keys is
+:func:`migrate_v1_record` (the options are the same; only what is hashed changed).
 """
 
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
+from pathlib import Path
 from typing import Any, Mapping
 
-__all__ = ["ADDED_OPTIONS", "REMOVED_OPTIONS", "KEY_SCHEMA", "stable_section", "unknown_options"]
+from uavmec.io import canonical
+
+__all__ = ["ADDED_OPTIONS", "REMOVED_OPTIONS", "KEY_SCHEMA", "stable_section", "unknown_options",
+           "learned_payload", "heuristic_payload", "digest", "migrate_v1_record", "migrate_store"]
 
 ADDED_OPTIONS: dict[str, Any] = {
     # dotted path: neutral value (the behaviour before the option existed) — added in
@@ -38,18 +56,22 @@ REMOVED_OPTIONS: dict[str, Any] = {}
 """Options removed since key version 1, each with the value the code now always behaves as."""
 
 KEY_SCHEMA: dict[str, frozenset[str]] = {
-    "algo": frozenset({
-        "name", "action_reg", "actor_lr", "critic_afterstate", "critic_arch",
-        "critic_layernorm", "critic_lr", "critic_move_features", "critic_warmup",
-        "federation_every", "federation_init", "federation_weight", "gamma", "learn",
-        "max_grad_norm", "move_head", "n_step", "noise_clip", "policy_delay", "policy_noise",
-        "prefill_greedy", "prefill_random", "prior", "prior_scale", "reward_centering",
-        "score_centring", "score_head", "shaping", "shaping_scale", "target_update",
-        "twin_global", "uav_reward", "use_local_critics"}),
+    # version 1 (heuristic runs): their bare {"name": ...}
+    "algo": frozenset({"name"}),
+    # version 2 (learned runs): the resolved options
+    "options": frozenset({
+        "name", "tau", "uav_reward", "shaping", "shaping_scale", "action_reg", "actor_lr",
+        "compile_update", "critic_afterstate", "critic_arch", "critic_layernorm", "critic_lr",
+        "critic_move_features", "critic_warmup", "gamma", "learn", "max_grad_norm",
+        "move_head", "n_step", "policy_delay", "prefill_greedy", "prefill_random", "prior",
+        "prior_scale", "reward_centering", "score_centring", "score_head", "target_update",
+        # FRL's own
+        "federation_every", "federation_init", "federation_weight", "noise_clip",
+        "policy_noise", "twin_global", "use_local_critics"}),
     "profile": frozenset({
         "name", "batch_size", "buffer_size", "checkpoint_every", "eval_episodes", "eval_every",
-        "iterations", "learning", "net", "noise", "num_envs", "prior_learning",
-        "steps_per_iter", "tau", "updates_per_iter", "warmup_iters"}),
+        "iterations", "net", "noise", "num_envs", "steps_per_iter", "tau", "updates_per_iter",
+        "warmup_iters"}),
     "env": frozenset({
         "area_m", "beta0", "bs_cpu_hz", "bs_height_m", "collision_penalty",
         "coverage_radius_m", "device_power_w", "episode_slots", "fading", "hop1_bandwidth_hz",
@@ -59,8 +81,8 @@ KEY_SCHEMA: dict[str, frozenset[str]] = {
         "shaping", "shaping_gamma", "shaping_scale", "slot_s", "task_cycles", "task_data_kb",
         "uav_altitude_m", "uav_compute", "uav_cpu_hz", "uav_power_w", "uav_reward"}),
 }
-"""Top-level options of each hashed section at key version 1 (``algo`` also holds the
-heuristics' bare ``{"name": ...}``; ``env`` is :meth:`EnvConfig.to_dict`)."""
+"""Top-level options of each hashed section at its key version (``env`` is
+:meth:`EnvConfig.to_dict`)."""
 
 
 def _split(path: str) -> tuple[str, list[str]]:
@@ -96,7 +118,82 @@ def stable_section(section: str, node: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def unknown_options(section: str, node: Mapping[str, Any]) -> list[str]:
-    """Top-level options of ``node`` neither in the version-1 :data:`KEY_SCHEMA` nor in
+    """Top-level options of ``node`` neither in :data:`KEY_SCHEMA` nor in
     :data:`ADDED_OPTIONS` (each needs a neutral value before it may be hashed)."""
     added = {p.split(".", 2)[1] for p in ADDED_OPTIONS if p.startswith(f"{section}.")}
     return sorted(k for k in node if k not in KEY_SCHEMA[section] and k not in added)
+
+
+def digest(payload: Any, n: int = 16) -> str:
+    """The first ``n`` hex digits of the SHA-256 of the canonical JSON of ``payload``."""
+    text = json.dumps(canonical(payload), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:n]
+
+
+def learned_payload(options: Mapping[str, Any], env: Mapping[str, Any],
+                    profile: Mapping[str, Any], *, seed: int,
+                    eval_seed_offset: int) -> dict[str, Any]:
+    """What a learned run's key hashes (version 2): its resolved options, the full env, the
+    profile's budget and sizes, the seed and the evaluation seed offset."""
+    return canonical({"v": 2, "options": stable_section("options", options),
+                      "env": stable_section("env", env),
+                      "profile": stable_section("profile", profile),
+                      "seed": int(seed), "eval_seed_offset": int(eval_seed_offset)})
+
+
+def heuristic_payload(algo: Mapping[str, Any], env: Mapping[str, Any], eval_episodes: int, *,
+                      seed: int, eval_seed_offset: int) -> dict[str, Any]:
+    """What a heuristic run's key hashes (version 1): its name, the full env, the number of
+    evaluation episodes, the seed and the offset (no training setting can change it)."""
+    return canonical({"v": 1, "algo": stable_section("algo", algo),
+                      "env": stable_section("env", env), "seed": int(seed),
+                      "eval_seed_offset": int(eval_seed_offset),
+                      "eval_episodes": int(eval_episodes)})
+
+
+_V1_PROFILE_ONLY = ("learning", "prior_learning")
+"""Profile keys of version 1 that version 2 hashes as options instead."""
+
+
+def migrate_v1_record(record: Mapping[str, Any]) -> str | None:
+    """The version-2 key of a learned run record written under version 1, from what the
+    record itself states (``extra.options``, ``env``, ``extra.profile_config``, the seeds);
+    None for a heuristic record (its key is unchanged)."""
+    from uavmec.env.config import EnvConfig
+
+    extra = record.get("extra") or {}
+    if record.get("algo") not in ("frl", "maddpg"):
+        return None
+    options = extra.get("options")
+    if not options:
+        raise ValueError(f"record {extra.get('key')}: no extra.options to migrate from")
+    profile = {k: v for k, v in extra["profile_config"].items() if k not in _V1_PROFILE_ONLY}
+    env = EnvConfig.from_dict(record.get("env") or {}).to_dict()
+    seed = int(record["seed"])
+    return digest(learned_payload(options, env, profile, seed=seed,
+                                  eval_seed_offset=int(extra["eval_seed"]) - seed))
+
+
+def migrate_store(records_dir: Path) -> dict[str, str]:
+    """Rename every version-1 learned record under ``records_dir`` to its version-2 key
+    (``extra.key`` and ``extra.profile_config`` updated; written atomically, the old file
+    removed after). Returns ``{old key: new key}``."""
+    from uavmec.io import atomic_write_text
+
+    moved = {}
+    for path in sorted(Path(records_dir).glob("*.json")):
+        rec = json.loads(path.read_text())
+        new = migrate_v1_record(rec)
+        if new is None or new == path.stem:
+            continue
+        rec["extra"]["key"] = new
+        prior = rec["extra"]["options"].get("prior") not in (None, "none")
+        track = "cpu" if rec["extra"]["profile_config"].get("learning") else "paper"
+        rec["extra"].setdefault("learning", f"{track}_prior" if prior else track)
+        rec["extra"]["profile_config"] = {k: v for k, v in rec["extra"]["profile_config"].items()
+                                          if k not in _V1_PROFILE_ONLY}
+        text = json.dumps(rec, sort_keys=True, separators=(",", ":")) + "\n"
+        atomic_write_text(path.with_name(f"{new}.json"), text)
+        path.unlink()
+        moved[path.stem] = new
+    return moved

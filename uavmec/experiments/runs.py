@@ -4,13 +4,15 @@ A *job* is one composed ``conf/sweep.yaml`` config: an algorithm (learned —
 ``frl``, ``maddpg`` — or a heuristic — ``random``, ``greedy``, ``static``, which
 are evaluated only), an environment, a profile and a seed. Its result is one
 run record (:mod:`uavmec.analysis.results`) stored under a **key**: the first 16
-hex digits of the SHA-256 of the canonical JSON of what determines the result:
+hex digits of the SHA-256 of the canonical JSON of what determines the result
+(:mod:`uavmec.experiments.keys`):
 
-* learned: the resolved ``algo`` node, the full validated env config, the resolved
-  ``profile`` node, ``seed`` and ``eval_seed_offset``;
+* learned: every resolved option (the ``algo`` and ``learning`` nodes over the learner's
+  defaults, as the record's ``extra.options`` states them), the full validated env
+  config, the ``profile`` node (budget and sizes), ``seed`` and ``eval_seed_offset``;
 * heuristic: the ``algo`` node, the env config, ``profile.eval_episodes``, ``seed``
-  and ``eval_seed_offset`` (training hyper-parameters cannot change its result,
-  so heuristic records are shared by the quick and paper profiles).
+  and ``eval_seed_offset`` (training settings cannot change its result, so heuristic
+  records are shared by every profile and learning track).
 
 The experiment name, output folders, ``device``, ``threads`` and the logger are
 not part of the key, so identical runs requested by several figures run once.
@@ -48,14 +50,15 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
 from uavmec.analysis.results import RunRecord, make_record
-from uavmec.cli import UsageError
+from uavmec.errors import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
-from uavmec.experiments.keys import stable_section
+from uavmec.experiments.keys import heuristic_payload, learned_payload, stable_section
+from uavmec.training import config as _schemas  # noqa: F401 (registers the config schemas)
 from uavmec.io import atomic_write_json, atomic_write_text, canonical
 from uavmec.provenance import code_version, provenance
 
 __all__ = [
-    "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "PRIOR_ALGOS", "KEY_VERSION",
+    "ROOT", "CONF_DIR", "LEARNED_ALGOS", "HEURISTIC_ALGOS", "KEY_VERSION",
     "RunSpec", "Job", "ResultStore", "spec_from_cfg", "canonical", "resolve_path", "profile_label",
     "expand", "expand_experiment", "list_experiments", "run_job", "cached_job", "compose_context",
     "code_version",
@@ -66,22 +69,16 @@ ROOT = Path(__file__).resolve().parents[2]
 CONF_DIR = ROOT / "conf"
 LEARNED_ALGOS = ("frl", "maddpg")
 HEURISTIC_ALGOS = ("random", "greedy", "static")
-KEY_VERSION = 1
-"""Bumped when a change of the code makes old records incomparable."""
+KEY_VERSION = 2
+"""Of learned runs' keys: 2 hashes the resolved options (:mod:`uavmec.experiments.keys`, where
+version 1's records are migrated); heuristic runs keep version 1's payload. Bumped when a
+change of the code makes old records incomparable."""
 
-PRIOR_ALGOS = {"frl_prior": "frl", "maddpg_prior": "maddpg"}
-"""Sweep-app ``algo`` options: the learner of ``conf/algo/<value>.yaml`` with ``prior: greedy``
-(the same node, so the same key, as ``algo=<value> algo.prior=greedy``)."""
-
-# Heuristics and the prior variants are `algo` options of the sweep app only (the
-# training CLI refuses the former and spells the latter `algo.prior=greedy`):
+# Heuristics are `algo` options of the sweep app only (the training CLI refuses them):
 # registered here rather than as conf/algo/*.yaml files.
 _cs = ConfigStore.instance()
 for _name in HEURISTIC_ALGOS:
     _cs.store(group="algo", name=_name, node={"name": _name})
-for _name, _base in PRIOR_ALGOS.items():
-    _node = OmegaConf.to_container(OmegaConf.load(CONF_DIR / "algo" / f"{_base}.yaml"))
-    _cs.store(group="algo", name=_name, node={**_node, "prior": "greedy"})
 
 
 def resolve_path(path: str | os.PathLike) -> Path:
@@ -101,10 +98,14 @@ class RunSpec:
 
     algo: str
     algo_config: dict[str, Any]
+    """The algorithm's and the learning options, merged (:func:`~uavmec.training.config.options_of`);
+    ``{"name": ...}`` for a heuristic."""
     env: EnvConfig
     profile: dict[str, Any]
     seed: int
     eval_seed_offset: int = 1_000_003
+    learning: str | None = None
+    """The learning track's name (``conf/learning/<name>.yaml``); not hashed: its values are."""
 
     @property
     def learned(self) -> bool:
@@ -117,8 +118,6 @@ class RunSpec:
         if not self.learned:
             return self.algo
         prior = self.algo_config.get("prior")
-        if prior is None:
-            prior = (self.profile.get("learning") or {}).get("prior")
         if prior in (None, "none"):
             return self.algo
         return f"{self.algo}+prior" if prior == "greedy" else f"{self.algo}+{prior}-prior"
@@ -132,17 +131,21 @@ class RunSpec:
         """The profile's index label, :func:`profile_label`."""
         return profile_label(self.profile)
 
+    def options(self) -> dict[str, Any]:
+        """Every option a learned run runs with, resolved (what its record states as
+        ``extra.options``: :func:`~uavmec.training.loop.effective_options`)."""
+        from uavmec.training.loop import Profile, effective_options
+
+        return effective_options(self.algo_config, self.env, Profile.from_dict(self.profile))
+
     def payload(self) -> dict[str, Any]:
-        """The hashed content."""
-        out: dict[str, Any] = {"v": KEY_VERSION,
-                               "algo": stable_section("algo", self.algo_config),
-                               "env": stable_section("env", self.env.to_dict()),
-                               "seed": self.seed, "eval_seed_offset": self.eval_seed_offset}
+        """The hashed content: :func:`uavmec.experiments.keys.learned_payload` or
+        :func:`~uavmec.experiments.keys.heuristic_payload`."""
         if self.learned:
-            out["profile"] = stable_section("profile", self.profile)
-        else:
-            out["eval_episodes"] = self.eval_episodes
-        return canonical(out)
+            return learned_payload(self.options(), self.env.to_dict(), self.profile,
+                                   seed=self.seed, eval_seed_offset=self.eval_seed_offset)
+        return heuristic_payload(self.algo_config, self.env.to_dict(), self.eval_episodes,
+                                 seed=self.seed, eval_seed_offset=self.eval_seed_offset)
 
     @property
     def key(self) -> str:
@@ -178,6 +181,17 @@ def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:
     if name not in LEARNED_ALGOS + HEURISTIC_ALGOS:
         raise UsageError(f"`algo` must be one of {', '.join(LEARNED_ALGOS + HEURISTIC_ALGOS)}; "
                          f"got `{name}`")
+    track = None
+    if name in LEARNED_ALGOS:
+        from uavmec.training.config import options_of
+
+        learning = OmegaConf.to_container(node.learning, resolve=True) if "learning" in node \
+            else {}
+        track = learning.get("name")
+        try:
+            algo = options_of(algo, learning)
+        except ValueError as err:
+            raise UsageError(str(err)) from None
     try:
         env = EnvConfig.from_dict(OmegaConf.to_container(node.env, resolve=True))
     except ConfigError as err:
@@ -190,7 +204,8 @@ def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise UsageError(f"`seed` must be an integer, got {seed!r}")
     offset = node.get("eval_seed_offset", 1_000_003)
-    return RunSpec(str(name), algo, env, profile, int(seed), int(offset))
+    return RunSpec(str(name), algo, env, profile, int(seed), int(offset),
+                   None if track is None else str(track))
 
 
 # ----------------------------------------------------------------------------- store
@@ -379,7 +394,8 @@ def _train_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str
         trajectory=_compact_trajectory(final.get("trajectory")), eval_episodes=profile.eval_episodes,
         wall_s=float(out["wall_s"]), tag=experiment,
         extra={"key": spec.key, "profile": profile.name, "profile_config": spec.profile,
-               "algo_config": spec.algo_config, "options": out["options"],
+               "algo_config": spec.algo_config, "learning": spec.learning,
+               "options": out["options"],
                "eval_seed": out["eval_seed"],
                "frames": out["frames"], "train_episodes_per_point": profile.num_envs,
                "train_reward_episodes": [r["episodes"] for r in rewards],

@@ -111,7 +111,7 @@ def action_part_masks(env_cfg: EnvConfig, learn: tuple[str, ...] | list[str] | s
     parts = set(LEARNABLE_PARTS) if learn in ("all", ["all"], ("all",)) else set(learn)
     unknown = sorted(parts - set(LEARNABLE_PARTS))
     if unknown:
-        raise ValueError(f"algo.learn: unknown part {unknown[0]!r}; choose from "
+        raise ValueError(f"learning.learn: unknown part {unknown[0]!r}; choose from "
                          f"{', '.join(LEARNABLE_PARTS)} or all")
     k, l, m = env_cfg.num_devices, env_cfg.hop2_subcarriers, env_cfg.num_uavs
     sizes = {"move": 2, "score": k, "power": 1, "weight": l, "cpu": 1}
@@ -398,8 +398,8 @@ def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
                 ) -> tuple[TensorDictModule, TensorDictModule]:
     """``(uav_actor, bs_actor)`` freshly initialised (options: see :func:`make_uav_actor`)."""
     if prior == "none" and learn not in ("all", ["all"], ("all",)):
-        raise ValueError("algo.learn restricts what the actor controls on top of a prior; "
-                         "set algo.prior=greedy or leave algo.learn=all")
+        raise ValueError("learning.learn restricts what the actor controls on top of a prior; "
+                         "set learning.prior=greedy or leave learning.learn=all")
     uav_mask, bs_mask = action_part_masks(env_cfg, learn)
     return (make_uav_actor(env_cfg, net=net, device=device, score_head=score_head,
                            move_head=move_head, prior=prior, prior_scale=prior_scale, mask=uav_mask,

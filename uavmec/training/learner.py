@@ -346,22 +346,24 @@ def migrate_multiagent_keys(state: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-_COMMON = {"gamma": 0.99, "tau": 5e-4, "critic_lr": 1e-3, "actor_lr": 1e-4,
-           "max_grad_norm": None, "device": None, "seed": None, "action_reg": 0.0,
-           # SPEC §10b options, both algorithms (off = the paper's setting)
-           "n_step": 1, "reward_centering": False, "critic_layernorm": False,
-           "critic_move_features": False, "critic_afterstate": False,
-           "critic_arch": "mlp",
-           "target_update": "actor", "critic_warmup": 0, "score_head": "mlp", "move_head": "mlp",
-           "prior": "none", "prior_scale": 0.5, "learn": "all", "score_centring": False,
-           "prefill_greedy": 0, "prefill_random": 0, "compile_update": False}
-_DEFAULTS: dict[str, dict[str, Any]] = {
-    "maddpg": {**_COMMON, "policy_delay": 1},
-    "frl": {**_COMMON, "policy_delay": 2, "federation_every": 10, "federation_weight": 0.5,
-            "federation_init": "independent",
-            "policy_noise": 0.2, "noise_clip": 0.5, "use_local_critics": True,
-            "twin_global": True},
-}
+TAU_DEFAULT = 5e-4
+"""Soft-update rate without a profile (the paper profile's ``tau``)."""
+
+
+def _algorithm_defaults(name: str) -> dict[str, Any]:
+    """``make_learner(name, ...)``'s defaults: ``conf/algo/<name>.yaml`` and the learning
+    options of ``conf/learning/paper.yaml`` (SPEC §10: every §10b option off) — the one
+    place each default is written — with the env-side options left to the env."""
+    from uavmec.training.config import ENV_SIDE_KEYS, options_of, yaml_values
+
+    learning = {k: v for k, v in yaml_values("learning", "paper").items()
+                if k not in ENV_SIDE_KEYS}
+    out = options_of(yaml_values("algo", name), learning)
+    out.pop("name")
+    return {**out, "tau": TAU_DEFAULT, "device": None, "seed": None}
+
+
+_DEFAULTS: dict[str, dict[str, Any]] = {name: _algorithm_defaults(name) for name in ALGOS}
 """Hyper-parameters each algorithm accepts, with defaults (SPEC §10)."""
 
 

@@ -32,7 +32,7 @@ from torchrl.modules import AdditiveGaussianModule
 
 from uavmec.checkpoints import LEARNER_ENV_KEYS, check_resume
 from uavmec.training.preemption import DeferredSignals
-from uavmec.cli import UsageError
+from uavmec.errors import UsageError
 from uavmec.env.config import EnvConfig
 from uavmec.env.two_hop import TwoHopAoIEnv
 from uavmec.evaluation import evaluate_policy
@@ -41,51 +41,51 @@ from uavmec.policies import make_heuristic
 from uavmec.policies.prior import with_prior
 from uavmec.run_dirs import CHECKPOINT, run_config
 from uavmec.training.diagnostics import rollout_diagnostics
-from uavmec.training.learner import _COMMON, Learner, make_learner
+from uavmec.training.learner import _DEFAULTS, Learner, make_learner
 from uavmec.training.resume import (collector_state, load_collector_state, load_multistep_state,
                                     load_replay_state, load_rng_state, multistep_state,
                                     replay_state, rng_state)
 
-DEFAULT_GAMMA = float(_COMMON["gamma"])
-
-
-LEARNING_KEYS: tuple[str, ...] = (
-    "uav_reward", "gamma", "actor_lr", "action_reg", "n_step", "reward_centering", "critic_layernorm",
-    "critic_move_features", "critic_afterstate", "critic_arch", "target_update",
-    "critic_warmup", "score_head", "move_head", "prior", "prior_scale", "learn", "score_centring",
-    "prefill_greedy", "prefill_random", "shaping", "shaping_scale")
-"""Algorithm keys a profile may set for both algorithms (``algo.<key>: null`` = the profile's)."""
-
-ALGO_LEARNING_KEYS: dict[str, tuple[str, ...]] = {"frl": ("use_local_critics", "federation_init"),
-                                                 "maddpg": ()}
-"""Keys of one algorithm's own structure a profile may set (ignored for the other)."""
+DEFAULT_GAMMA = float(_DEFAULTS["frl"]["gamma"])
 
 
 def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfig:
-    """The env the agents learn in: ``env_cfg`` with ``algo.uav_reward`` if that is set.
+    """The env the agents learn in: ``env_cfg`` with the run's ``uav_reward``, ``shaping``
+    and ``shaping_scale`` where those are not ``env`` (= as ``env_cfg`` says).
 
     The UAV reward is the training signal of the UAV agents; the AoI metrics do not
-    depend on it, so a profile may pick it (``team``: the Voronoi reward rewards
-    shedding stale devices, see docs/notes/learning-study.md). Likewise ``algo.shaping`` /
-    ``algo.shaping_scale`` add potential-based shaping (:mod:`uavmec.env.shaping`) with
-    the learner's γ.
+    depend on it, so a learning track may pick it (``team``: the Voronoi reward rewards
+    shedding stale devices, see docs/notes/learning-study.md). Likewise ``shaping`` /
+    ``shaping_scale`` add potential-based shaping (:mod:`uavmec.env.shaping`) with the
+    learner's γ.
     """
+    def given(key: str) -> bool:
+        return algo.get(key) is not None and algo.get(key) != "env"
+
     changes: dict[str, Any] = {}
-    if algo.get("uav_reward") is not None:
+    if given("uav_reward"):
         changes["uav_reward"] = str(algo["uav_reward"])
-    if algo.get("shaping") is not None:
+    if given("shaping"):
         changes["shaping"] = algo["shaping"]
         changes["shaping_gamma"] = float(algo["gamma"] if algo.get("gamma") is not None
                                          else DEFAULT_GAMMA)
-    if algo.get("shaping_scale") is not None:
+    if given("shaping_scale"):
         changes["shaping_scale"] = algo["shaping_scale"]
     for key, value in changes.items():
         try:
             env_cfg = env_cfg.replace(**{key: value})
         except ValueError as err:
             where = "gamma" if key == "shaping_gamma" else key
-            raise UsageError(f"`algo.{where}`: {err}") from None
+            raise UsageError(f"`learning.{where}`: {err}") from None
     return env_cfg
+
+
+def effective_options(algo: Mapping[str, Any], env_cfg: EnvConfig,
+                      profile: "Profile") -> dict[str, Any]:
+    """:func:`run_options` of a run's merged ``algo`` and ``learning`` options
+    (:func:`uavmec.training.config.options_of`) on the env it is evaluated in."""
+    name, keywords = learner_keywords(algo)
+    return run_options(str(name), keywords, training_env_config(env_cfg, algo), profile)
 
 
 def learner_keywords(algo: Mapping[str, Any]) -> tuple[str | None, dict[str, Any]]:
@@ -97,43 +97,21 @@ def learner_keywords(algo: Mapping[str, Any]) -> tuple[str | None, dict[str, Any
 
 def run_options(name: str, keywords: Mapping[str, Any], env_cfg: EnvConfig,
                 profile: "Profile") -> dict[str, Any]:
-    """Every option a training run ran with, resolved (no ``null``: the learner's defaults
-    filled in), as records and ``metrics.json`` state it: the algorithm's options
-    (:func:`~uavmec.training.learner.resolved_options`), the profile's τ, and the training
-    env's reward and shaping (``uav_reward``, ``shaping``, ``shaping_scale``)."""
-    from uavmec.training.learner import resolved_options
+    """Every option a training run ran with, resolved, as records and ``metrics.json``
+    state it and run keys hash it: the algorithm's and learning options over the learner's
+    defaults (:data:`~uavmec.training.learner._DEFAULTS`), the profile's τ, and the training
+    env's reward and shaping (``uav_reward``, ``shaping``, ``shaping_scale``). Unknown keys
+    are kept here (the learner refuses them when it is built)."""
+    from uavmec.training.learner import _DEFAULTS
 
-    hp = resolved_options(name, **{k: v for k, v in keywords.items()
-                                   if k not in ("device", "seed")})
+    hp = {**_DEFAULTS.get(name, {}), **{k: v for k, v in keywords.items()}}
     hp.pop("device", None)
     hp.pop("seed", None)
     hp["tau"] = float(profile.tau)
-    if isinstance(hp.get("learn"), tuple):
-        hp["learn"] = list(hp["learn"])
+    if isinstance(hp.get("learn"), (tuple, list)):
+        hp["learn"] = [str(x) for x in hp["learn"]]
     env = {k: getattr(env_cfg, k) for k in LEARNER_ENV_KEYS}
     return {"name": name, **dict(sorted({**hp, **env}.items()))}
-
-
-def resolve_learning(algo: Mapping[str, Any], profile: "Profile") -> dict[str, Any]:
-    """``algo`` with every ``null`` learning option filled from the profile.
-
-    An explicit ``algo.<key>`` wins; then, for a run with a prior (``algo.prior`` or
-    ``profile.learning.prior`` not ``none``), ``profile.prior_learning``; then
-    ``profile.learning``. A key none of them sets is dropped, so the learner's paper
-    default (option off) applies.
-    """
-    out = dict(algo)
-    own = ALGO_LEARNING_KEYS.get(str(out.get("name")), ())
-    learning = dict(profile.learning or {})
-    prior = out.get("prior") if out.get("prior") is not None else learning.get("prior")
-    if prior not in (None, "none"):
-        learning.update({k: v for k, v in (profile.prior_learning or {}).items() if v is not None})
-    for key in (*LEARNING_KEYS, *own):
-        if out.get(key) is None:
-            out.pop(key, None)
-            if learning.get(key) is not None:
-                out[key] = learning[key]
-    return out
 
 
 @dataclass
@@ -154,11 +132,6 @@ class Profile:
     eval_every: int
     eval_episodes: int
     checkpoint_every: int
-    learning: dict[str, Any] = dataclasses.field(default_factory=dict)
-    """SPEC §10b options this profile picks for every algorithm (keys of :data:`LEARNING_KEYS`)."""
-    prior_learning: dict[str, Any] = dataclasses.field(default_factory=dict)
-    """Options that replace ``learning``'s in runs with a heuristic prior (``algo.prior``),
-    e.g. what the residual learns (``learn``) and its learning rate (``actor_lr``)."""
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any]) -> "Profile":
@@ -167,7 +140,7 @@ class Profile:
         if unknown:
             raise UsageError(f"`profile.{unknown[0]}` is not a profile key; valid keys: "
                              f"{', '.join(sorted(names))}")
-        missing = sorted(names - set(values) - {"learning", "prior_learning"})
+        missing = sorted(names - set(values))
         if missing:
             raise UsageError(f"`profile.{missing[0]}` is missing")
         p = cls(**dict(values))
@@ -186,15 +159,6 @@ class Profile:
                              f"{self.warmup_iters!r}")
         if not 0.0 < float(self.tau) <= 1.0:
             raise UsageError(f"`profile.tau` must be in (0, 1], got {self.tau}")
-        allowed = set(LEARNING_KEYS).union(*ALGO_LEARNING_KEYS.values())
-        for block in ("learning", "prior_learning"):
-            unknown = sorted(set(getattr(self, block) or {}) - allowed)
-            if unknown:
-                raise UsageError(f"`profile.{block}.{unknown[0]}` is not a learning option; "
-                                 f"valid: {', '.join(LEARNING_KEYS)}")
-        if "prior" in (self.prior_learning or {}):
-            raise UsageError("`profile.prior_learning.prior`: the prior is chosen by `algo.prior` "
-                             "or `profile.learning.prior`; prior_learning applies once one is set")
         s0, s1 = float(self.noise.get("sigma_init", -1)), float(self.noise.get("sigma_end", -1))
         if not (0.0 <= s1 <= s0):
             raise UsageError(f"`profile.noise` needs 0 ≤ sigma_end ≤ sigma_init, got {self.noise}")
@@ -342,7 +306,6 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     written (the CLI writes the run's config there).
     """
     run_dir = Path(run_dir)
-    algo = resolve_learning(algo, profile)
     env_cfg = training_env_config(env_cfg, algo)
     run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
     name, algo = learner_keywords(algo)

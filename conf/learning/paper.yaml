@@ -1,0 +1,32 @@
+# @package learning
+# The learning options of SPEC §10 as written, for both algorithms: every §10b option off.
+# `learning=paper`; the default of profile=paper and profile=smoke. Every key is here with
+# its value (docs/configuration.md, "Learning options"); `learning.<key>=…` overrides one.
+defaults:
+  - schema                # types (uavmec/training/config.py: LearningConfig)
+  - _self_
+name: paper
+uav_reward: env           # the UAV agents' training reward: env (as env.uav_reward says) | voronoi | team
+gamma: 0.99               # discount per slot
+actor_lr: 1.0e-4
+action_reg: 0.0           # λ·mean(atanh(a)²) added to the actor loss; 0 = off
+n_step: 1                 # n-step returns (TorchRL MultiStepTransform); 1 = TD(0)
+reward_centering: false   # subtract a running mean reward from the TD targets
+critic_layernorm: false   # LayerNorm after every hidden layer of every MLP critic
+critic_move_features: false  # critics also see distances/coverage after this slot's move
+critic_arch: mlp          # mlp | device (one shared per-device value head) | device_select (+ soft hop-1 selection features)
+critic_afterstate: false  # critics see the state after the move's deterministic part
+target_update: actor      # actor (soft-update targets after each actor step) | critic (after each critic step)
+critic_warmup: 0          # critic updates before the first actor update
+score_head: mlp           # mlp (K score outputs) | shared (one per-device head) | cell (shared + "in my Voronoi cell")
+move_head: mlp            # mlp | attend | cell (with score_head=shared|cell: move toward a learned soft choice of devices)
+prior: none               # none | greedy | static: the actors are residuals on that heuristic
+prior_scale: 0.5          # β: the residual's range, a = clip(a_prior + β·tanh(f(o)), ±1)
+learn: all                # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)
+score_centring: false     # with a prior: centre the score residual over the K devices
+prefill_greedy: 0         # iterations of greedy (+ noise) episodes put in the replay before training
+prefill_random: 0         # iterations of random episodes put in the replay before training
+shaping: env              # env (as env.shaping says) | none | coverage: potential-based shaping of every training reward
+shaping_scale: env        # env | κ of the coverage potential (reward units per coverage radius)
+use_local_critics: true   # FRL only: the local critics Q_i(o_i, a_i) of SPEC §10
+federation_init: independent  # FRL only: independent | common (every UAV actor starts from one init, as FedAvg)
