@@ -85,36 +85,41 @@ KEY_SCHEMA: dict[str, frozenset[str]] = {
 :meth:`EnvConfig.to_dict`)."""
 
 
-def _split(path: str) -> tuple[str, list[str]]:
-    section, _, rest = path.partition(".")
-    return section, rest.split(".")
+def _entries(table: Mapping[str, Any], section: str) -> list[tuple[list[str], Any]]:
+    """``(path inside the section, value)`` of the ``table`` entries of ``section``."""
+    out = []
+    for path, value in table.items():
+        sec, _, rest = path.partition(".")
+        if sec == section:
+            out.append((rest.split("."), value))
+    return out
+
+
+def _parent(node: dict, parts: list[str], *, create: bool) -> dict | None:
+    """The mapping that holds ``parts[-1]`` (made where ``create``), or None."""
+    for p in parts[:-1]:
+        nxt = node.setdefault(p, {}) if create else node.get(p)
+        if not isinstance(nxt, dict):
+            return None
+        node = nxt
+    return node
 
 
 def stable_section(section: str, node: Mapping[str, Any]) -> dict[str, Any]:
-    """``node`` (the ``algo``, ``profile`` or ``env`` part of a run config) as hashed: every
-    added option at its neutral value left out, every removed option put back."""
+    """``node`` (the ``options``, ``algo``, ``profile`` or ``env`` part of a run config) as
+    hashed: every added option at its neutral value left out, every removed option put back."""
     out = copy.deepcopy(dict(node))
-    for path, neutral in ADDED_OPTIONS.items():
-        sec, parts = _split(path)
-        if sec != section:
-            continue
-        parent = out
-        for p in parts[:-1]:
-            parent = parent.get(p) if isinstance(parent, dict) else None
-            if parent is None:
-                break
-        if isinstance(parent, dict) and parts[-1] in parent and parent[parts[-1]] == neutral \
-                and type(parent[parts[-1]]) is type(neutral):
+    for parts, neutral in _entries(ADDED_OPTIONS, section):
+        parent = _parent(out, parts, create=False)
+        value = parent.get(parts[-1], _ABSENT) if parent is not None else _ABSENT
+        if value == neutral and type(value) is type(neutral):
             del parent[parts[-1]]
-    for path, value in REMOVED_OPTIONS.items():
-        sec, parts = _split(path)
-        if sec != section:
-            continue
-        parent = out
-        for p in parts[:-1]:
-            parent = parent.setdefault(p, {})
-        parent.setdefault(parts[-1], value)
+    for parts, value in _entries(REMOVED_OPTIONS, section):
+        _parent(out, parts, create=True).setdefault(parts[-1], value)
     return out
+
+
+_ABSENT = object()
 
 
 def unknown_options(section: str, node: Mapping[str, Any]) -> list[str]:
