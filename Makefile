@@ -48,11 +48,11 @@ reproduce-figures: $(STAMP)
 figures: $(STAMP)
 	WANDB_MODE=disabled $(PY) experiments/reproduce_figures.py profile=$(PROFILE) aggregate_only=true
 
-# re-run the canary set (uavmec/experiments/canary.py) and compare with the committed records:
+# re-run the canary set (uavmec/sweeps/canary.py) and compare with the committed records:
 # to the digit on a machine class that has a reference, within the stated tolerance elsewhere.
 # SLOW=1 adds the quick FRL training of `make train`; RECORD=1 stores this machine's references.
 check-records: $(STAMP)
-	WANDB_MODE=disabled $(PY) -m uavmec.experiments.canary slow=$(if $(SLOW),true,false) record=$(if $(RECORD),true,false)
+	WANDB_MODE=disabled $(PY) -m uavmec.sweeps.canary slow=$(if $(SLOW),true,false) record=$(if $(RECORD),true,false)
 
 clean:
 	rm -rf outputs multirun figures/.cache

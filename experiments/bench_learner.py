@@ -49,8 +49,8 @@ from typing import Any, Callable
 import torch
 
 from uavmec.env.config import EnvConfig
-from uavmec.experiments.figures import machine_description
-from uavmec.experiments.runs import code_version
+from uavmec.sweeps.figures import machine_description
+from uavmec.sweeps.runs import code_version
 from uavmec.objectives.common import fake_batch
 from uavmec.training.learner import make_learner
 

@@ -181,9 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     from tqdm.auto import tqdm
 
-    from uavmec.experiments.figures import (EXPERIMENTS, FewerRecords, NoRecords, aggregate,
-                                            missing_note)
-    from uavmec.experiments.runs import ResultStore, expand_experiment
+    from uavmec.sweeps.figures import (EXPERIMENTS, FewerRecords, NoRecords, aggregate,
+                                       missing_note)
+    from uavmec.sweeps.runs import ResultStore, expand_experiment
 
     names = list(EXPERIMENTS) if opts["experiments"] == "all" else opts["experiments"].split(",")
     unknown = [n for n in [*names, *settings["experiments"]] if n not in EXPERIMENTS]

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from uavmec.analysis.results import RunRecord
-from uavmec.experiments import canary as C
+from uavmec.sweeps import canary as C
 from uavmec.provenance import CLASS_KEYS, machine_class, provenance, same_machine_class
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -112,7 +112,7 @@ def test_quick_training_reproduces_its_committed_records():
 
 def test_every_record_written_names_its_provenance(tmp_path):
     from test_experiments import tiny_cfg
-    from uavmec.experiments import runs as R
+    from uavmec.sweeps import runs as R
 
     out = R.run_job(tiny_cfg(tmp_path, "algo=random"))
     rec = json.loads(R.ResultStore(tmp_path).record_path(out["key"]).read_text())

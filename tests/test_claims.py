@@ -19,8 +19,8 @@ from uavmec.analysis.claims import all_claims, claims_markdown, learner_claims, 
 from uavmec.analysis.results import make_record
 from uavmec.analysis.stats import VERDICTS
 from uavmec.env.config import EnvConfig
-from uavmec.experiments import figures as XF
-from uavmec.experiments import runs as R
+from uavmec.sweeps import figures as XF
+from uavmec.sweeps import runs as R
 
 from test_experiments import load_reproduce  # tests/ is on sys.path under pytest
 

@@ -41,8 +41,8 @@ from pathlib import Path
 import pytest
 
 from uavmec.analysis.results import RunRecord
-from uavmec.experiments import figures as XF
-from uavmec.experiments import runs as R
+from uavmec.sweeps import figures as XF
+from uavmec.sweeps import runs as R
 
 pytestmark = pytest.mark.cluster
 

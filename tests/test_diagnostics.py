@@ -10,7 +10,7 @@ import torch
 
 import uavmec
 from uavmec.env.config import EnvConfig
-from uavmec.evaluation import evaluate_policy
+from uavmec.training.evaluation import evaluate_policy
 from uavmec.plotting import learning_curves as LC
 from uavmec.training import diagnostics as D
 from uavmec.training.learner import make_learner

@@ -14,7 +14,7 @@ from torchrl.envs.utils import check_env_specs
 
 from uavmec import make_env
 from uavmec.env.config import ConfigError, EnvConfig
-from uavmec.experiments import runs as R
+from uavmec.sweeps import runs as R
 
 ROOT = Path(__file__).resolve().parents[1]
 

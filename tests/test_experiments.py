@@ -15,8 +15,8 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from uavmec.analysis.results import RunRecord, make_record
-from uavmec.experiments import figures as XF
-from uavmec.experiments import runs as R
+from uavmec.sweeps import figures as XF
+from uavmec.sweeps import runs as R
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"

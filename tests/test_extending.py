@@ -25,8 +25,8 @@ from omegaconf import OmegaConf
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
 from uavmec.analysis.results import make_record
 from uavmec.env.config import EnvConfig
-from uavmec.experiments import figures as XF
-from uavmec.experiments import runs as R
+from uavmec.sweeps import figures as XF
+from uavmec.sweeps import runs as R
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"

@@ -249,7 +249,7 @@ def test_learning_tracks_are_complete_and_typed() -> None:
     differ only where their YAML says so; a wrong type or an unknown key is refused by name."""
     from hydra import compose
 
-    from uavmec.experiments.runs import compose_context
+    from uavmec.sweeps.runs import compose_context
     from uavmec.training.config import LEARNING_KEYS, options_of, yaml_values
 
     paper, cpu, prior = (yaml_values("learning", n) for n in ("paper", "cpu", "cpu_prior"))

@@ -294,7 +294,7 @@ def test_random_policy_stays_above_both_bounds():
     {"num_devices": 18, "uav_compute": False},
 ], ids=["default", "K6F2", "K24F6L1", "K12L4ofdma", "K18relay"])
 def test_every_heuristic_stays_above_the_bound_and_greedy_beats_random(overrides):
-    from uavmec.evaluation import evaluate_policy
+    from uavmec.training.evaluation import evaluate_policy
     from uavmec.policies import make_heuristic
 
     cfg = EnvConfig.from_dict(overrides)

@@ -11,9 +11,9 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from test_experiments import TINY, load_reproduce, synthetic
-from uavmec.experiments import figures as XF
-from uavmec.experiments import keys as K
-from uavmec.experiments import runs as R
+from uavmec.sweeps import figures as XF
+from uavmec.sweeps import keys as K
+from uavmec.sweeps import runs as R
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -90,7 +90,7 @@ def test_nested_and_typed_neutral_values(monkeypatch):
 
 @pytest.mark.parametrize("profile", ["smoke", "quick", "paper"])
 def test_every_option_of_every_config_has_a_key_rule(profile):
-    """A new option must get a neutral value in uavmec/experiments/keys.py (ADDED_OPTIONS)
+    """A new option must get a neutral value in uavmec/sweeps/keys.py (ADDED_OPTIONS)
     before it is hashed, or every committed record would be orphaned silently."""
     for algo in (*R.LEARNED_ALGOS, *R.HEURISTIC_ALGOS):
         spec = R.expand([f"algo={algo}", f"profile={profile}"])[0].spec
@@ -98,7 +98,7 @@ def test_every_option_of_every_config_has_a_key_rule(profile):
         for section, node in (first, ("profile", spec.profile), ("env", spec.env.to_dict())):
             assert K.unknown_options(section, node) == [], (
                 f"{section} options without a key rule: add each to ADDED_OPTIONS in "
-                "uavmec/experiments/keys.py with the value that reproduces the behaviour "
+                "uavmec/sweeps/keys.py with the value that reproduces the behaviour "
                 "before it existed (or bump KEY_VERSION on purpose)")
 
 

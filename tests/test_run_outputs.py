@@ -16,13 +16,12 @@ from pathlib import Path
 import pytest
 import torch
 
-from uavmec.checkpoints import check_resume
-from uavmec.cli import UsageError, run_app
-from uavmec.config_check import check_device, check_int, unknown_key_message
+from uavmec.cli import UsageError, check_device, check_int, run_app, unknown_key_message
 from uavmec.env.config import EnvConfig
-from uavmec.experiments import figures as XF
-from uavmec.experiments import runs as R
-from uavmec.run_dirs import claim_run_dir, default_run_dir, first_difference, run_config
+from uavmec.sweeps import figures as XF
+from uavmec.sweeps import runs as R
+from uavmec.training.checkpoints import check_resume
+from uavmec.training.run_dirs import claim_run_dir, default_run_dir, first_difference, run_config
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["env.num_devices=4", "env.num_uavs=2", "env.hop1_subcarriers=2",

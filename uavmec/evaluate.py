@@ -24,14 +24,13 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
-from uavmec.cli import (CONF_DIR, UsageError, env_config_from,
+from uavmec.cli import (CONF_DIR, UsageError, check_device, check_int, env_config_from,
                         print_last_line, refuse_bad_input, run_app)
-from uavmec.config_check import check_device, check_int
-from uavmec.evaluation import evaluate_policy
+from uavmec.training.evaluation import evaluate_policy
 from uavmec.io import atomic_write_json
 from uavmec.policies import HEURISTICS, make_heuristic
 from uavmec.provenance import provenance
-from uavmec.run_dirs import claim_run_dir, fresh_dir
+from uavmec.training.run_dirs import claim_run_dir, fresh_dir
 
 DEFAULT_EPISODES = 16
 """Evaluation episodes of a heuristic when ``eval.episodes`` is null (a profile's default)."""
@@ -51,7 +50,7 @@ def _env_overridden() -> bool:
 def _trained(cfg: DictConfig, device: str, seed: int | None, episodes: int | None,
              offset: int) -> tuple[Any, Any, dict[str, Any]]:
     """(policy, env config, facts) of ``policy=checkpoint``."""
-    from uavmec.checkpoints import load_checkpoint, restore_learner
+    from uavmec.training.checkpoints import load_checkpoint, restore_learner
 
     if cfg.checkpoint is None:
         raise UsageError("`checkpoint` is required with policy=checkpoint: a run directory "

@@ -5,7 +5,7 @@ same torch / torchrl / tensordict / numpy versions, the same CPU model and the i
 set its kernels ran (torch's CPU capability: AVX512, AVX2, …), the same number of torch
 threads and the same device. :func:`provenance` records all of these in every run record and
 ``metrics.json``; :func:`machine_class` is the part that must match for two records to be
-compared digit for digit (``make check-records``, :mod:`uavmec.experiments.canary`).
+compared digit for digit (``make check-records``, :mod:`uavmec.sweeps.canary`).
 """
 
 from __future__ import annotations

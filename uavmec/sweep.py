@@ -5,7 +5,7 @@ The Hydra task app behind every figure's sweep (``conf/sweep.yaml``,
 (``random``, ``greedy``, ``static``) one configuration and stores its run record
 under ``results/records/<key>.json``, the key a hash of the resolved config; a job
 whose record exists is skipped, an unfinished training run resumes from its
-checkpoint (see :mod:`uavmec.experiments.runs` and docs/experiments.md). Each job
+checkpoint (see :mod:`uavmec.sweeps.runs` and docs/experiments.md). Each job
 prints one JSON summary line (``status`` is ``ran`` or ``cached``).
 
 Without ``-m`` it runs a single job, e.g. ``python -m uavmec.sweep algo=greedy seed=3``.
@@ -22,7 +22,7 @@ from omegaconf import DictConfig
 
 from uavmec.cli import UsageError, print_last_line
 from uavmec.env.config import ConfigError
-from uavmec.experiments.runs import run_job
+from uavmec.sweeps.runs import run_job
 
 
 def _overrides() -> list[str]:

@@ -5,9 +5,9 @@ training seeds), writes ``metrics.json`` and checkpoints under ``run_dir`` and
 prints as its last line one JSON object with ``algo``, ``aoi_uav``, ``aoi_bs``,
 ``seed``, ``run_dir``, ``wall_s``. ``run_dir`` defaults to
 ``outputs/train/<algo>-<profile>-seed<S>-<hash of the resolved config>``
-(:mod:`uavmec.run_dirs`); a directory holding another run is refused, and
+(:mod:`uavmec.training.run_dirs`); a directory holding another run is refused, and
 ``resume=true`` continues only a checkpoint of the same resolved config
-(:mod:`uavmec.checkpoints`). Every value is checked before any file is written.
+(:mod:`uavmec.training.checkpoints`). Every value is checked before any file is written.
 """
 
 from __future__ import annotations
@@ -20,15 +20,14 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
-from uavmec.cli import (CONF_DIR, env_config_from,
-                        print_last_line, refuse_bad_input, run_app)
-from uavmec.config_check import check_bool, check_device, check_int, check_logger
-from uavmec.evaluation import evaluate_policy
+from uavmec.cli import (CONF_DIR, check_bool, check_device, check_int, check_logger,
+                        env_config_from, print_last_line, refuse_bad_input, run_app)
+from uavmec.training.evaluation import evaluate_policy
 from uavmec.io import atomic_write_text
 from uavmec.policies import make_heuristic
 from uavmec.provenance import provenance
 from uavmec.analysis.overhead import overhead_bits
-from uavmec.run_dirs import claim_run_dir, default_run_dir, run_config
+from uavmec.training.run_dirs import claim_run_dir, default_run_dir, run_config
 from uavmec.errors import UsageError
 from uavmec.training.config import options_of
 from uavmec.training.loop import Profile, train, training_env_config, write_metrics

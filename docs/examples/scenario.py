@@ -20,7 +20,7 @@ from hydra import compose, initialize_config_dir
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
 from uavmec.cli import CONF_DIR, env_config_from
 from uavmec.env.config import EnvConfig
-from uavmec.evaluation import evaluate_policy
+from uavmec.training.evaluation import evaluate_policy
 from uavmec.policies import make_heuristic
 
 EXAMPLE_CONF = Path(__file__).resolve().parent / "conf"

@@ -2,7 +2,7 @@
 
 The experiment (``docs/examples/conf/experiment/speed_vs_aoi.yaml``) and this figure live
 outside the framework: the sweep finds the YAML through ``hydra.searchpath``, and
-:func:`register` adds a :class:`~uavmec.experiments.figures.FigureSpec` to the framework's
+:func:`register` adds a :class:`~uavmec.sweeps.figures.FigureSpec` to the framework's
 ``FIGURES`` from here, so ``write_figure`` and ``aggregate`` draw it like the paper's figures.
 From the repository root::
 
@@ -23,8 +23,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from uavmec.analysis.results import Curve, RunRecord, aggregate_curves
-from uavmec.experiments import figures as XF
-from uavmec.experiments.runs import Job, expand
+from uavmec.sweeps import figures as XF
+from uavmec.sweeps.runs import Job, expand
 from uavmec.plotting.figures import BOUND_STYLE, style_of
 
 EXPERIMENT = "speed_vs_aoi"

@@ -5,10 +5,10 @@ from ``hydra_plugins.hydra_submitit_launcher``'s ``SlurmLauncher``, whose parame
 takes unchanged:
 
 * jobs whose run record exists are answered here, without a SLURM job
-  (:func:`uavmec.experiments.cluster.split_cached`); the others are submitted as one
+  (:func:`uavmec.sweeps.cluster.split_cached`); the others are submitted as one
   array, each keeping its Hydra job number;
 * the repository root is put first on ``PYTHONPATH`` before ``sbatch``
-  (:func:`uavmec.experiments.cluster.pin_code_path`), so jobs run this clone's code.
+  (:func:`uavmec.sweeps.cluster.pin_code_path`), so jobs run this clone's code.
 
 A job killed at its time limit is requeued by submitit (``SlurmLauncher.checkpoint``
 resubmits the same call) and resumes from its training checkpoint.
@@ -37,7 +37,7 @@ if SlurmLauncher is not None:
 
         def launch(self, job_overrides: Sequence[Sequence[str]],
                    initial_job_idx: int) -> Sequence[JobReturn]:
-            from uavmec.experiments.cluster import split_cached
+            from uavmec.sweeps.cluster import split_cached
 
             assert self.config is not None and self.hydra_context is not None
             todo, cached = split_cached(self.hydra_context, self.config, job_overrides,
@@ -51,7 +51,7 @@ if SlurmLauncher is not None:
             overrides)`` pairs: one job array, each job keeping its number."""
             import submitit
             from hydra_plugins.hydra_submitit_launcher.config import BaseQueueConf
-            from uavmec.experiments.cluster import pin_code_path
+            from uavmec.sweeps.cluster import pin_code_path
 
             pin_code_path()
             params = self.params

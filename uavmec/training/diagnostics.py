@@ -1,7 +1,7 @@
 """Training diagnostics: action saturation and critic quality on an evaluation rollout.
 
 Pure functions, no logging and no state; the training loop calls them on the
-rollout that :func:`~uavmec.evaluation.evaluate_policy` returns with
+rollout that :func:`~uavmec.training.evaluation.evaluate_policy` returns with
 ``return_rollout=True``.
 
 * :func:`action_stats` — mean action and the fraction of entries in tanh

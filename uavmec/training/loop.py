@@ -30,21 +30,21 @@ from torchrl.envs import EnvBase, TransformedEnv
 from torchrl.envs.transforms import MultiStepTransform
 from torchrl.modules import AdditiveGaussianModule
 
-from uavmec.checkpoints import LEARNER_ENV_KEYS, check_resume
-from uavmec.training.preemption import DeferredSignals
-from uavmec.errors import UsageError
 from uavmec.env.config import EnvConfig
 from uavmec.env.two_hop import TwoHopAoIEnv
-from uavmec.evaluation import evaluate_policy
+from uavmec.errors import UsageError
 from uavmec.io import atomic_torch_save, atomic_write_json
 from uavmec.policies import make_heuristic
 from uavmec.policies.prior import with_prior
-from uavmec.run_dirs import CHECKPOINT, run_config
+from uavmec.training.checkpoints import LEARNER_ENV_KEYS, check_resume
 from uavmec.training.diagnostics import rollout_diagnostics
+from uavmec.training.evaluation import evaluate_policy
 from uavmec.training.learner import _DEFAULTS, Learner, make_learner
+from uavmec.training.preemption import DeferredSignals
 from uavmec.training.resume import (collector_state, load_collector_state, load_multistep_state,
                                     load_replay_state, load_rng_state, multistep_state,
                                     replay_state, rng_state)
+from uavmec.training.run_dirs import CHECKPOINT, run_config
 
 DEFAULT_GAMMA = float(_DEFAULTS["frl"]["gamma"])
 

@@ -5,7 +5,7 @@
 # cluster sweeps can be mixed; put results_dir on a shared filesystem.
 # Jobs whose record exists are answered without a SLURM job, so re-running a finished
 # sweep submits nothing; the jobs import the uavmec of this clone (PYTHONPATH, see
-# uavmec/experiments/cluster.py). Tested on a local one-node cluster: tests/test_cluster.py.
+# uavmec/sweeps/cluster.py). Tested on a local one-node cluster: tests/test_cluster.py.
 defaults:
   - submitit_slurm
 

@@ -1,7 +1,7 @@
 """Committed results that stay true: re-run a fixed, cheap set of records and compare.
 
-``make check-records`` (``python -m uavmec.experiments.canary``) runs every canary of
-:data:`CANARIES` through the same job path as the sweeps (:func:`~uavmec.experiments.runs.run_job`,
+``make check-records`` (``python -m uavmec.sweeps.canary``) runs every canary of
+:data:`CANARIES` through the same job path as the sweeps (:func:`~uavmec.sweeps.runs.run_job`,
 into a scratch folder) and compares its numbers with the committed reference:
 
 * **same machine class** (:func:`uavmec.provenance.machine_class`: versions, CPU model, CPU
@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 from uavmec.analysis.results import RunRecord
-from uavmec.experiments.runs import ROOT, ResultStore, compose_context, run_job
+from uavmec.sweeps.runs import ROOT, ResultStore, compose_context, run_job
 from uavmec.io import atomic_write_text
 from uavmec.provenance import machine_class, provenance
 
@@ -213,7 +213,7 @@ def check(names: Sequence[str] | None = None, *, slow: bool = False, record: boo
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m uavmec.experiments.canary [slow=true] [record=true] [canaries=a,b]``:
+    """``python -m uavmec.sweeps.canary [slow=true] [record=true] [canaries=a,b]``:
     exit 1 when a committed number is not reproduced."""
     args = {"slow": "false", "record": "false", "canaries": ""}
     for a in (sys.argv[1:] if argv is None else argv):

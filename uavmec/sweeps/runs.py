@@ -5,7 +5,7 @@ A *job* is one composed ``conf/sweep.yaml`` config: an algorithm (learned —
 are evaluated only), an environment, a profile and a seed. Its result is one
 run record (:mod:`uavmec.analysis.results`) stored under a **key**: the first 16
 hex digits of the SHA-256 of the canonical JSON of what determines the result
-(:mod:`uavmec.experiments.keys`):
+(:mod:`uavmec.sweeps.keys`):
 
 * learned: every resolved option (the ``algo`` and ``learning`` nodes over the learner's
   defaults, as the record's ``extra.options`` states them), the full validated env
@@ -18,7 +18,7 @@ The experiment name, output folders, ``device``, ``threads`` and the logger are
 not part of the key, so identical runs requested by several figures run once.
 Numbers are canonicalised (``200`` and ``200.0`` hash alike) and ``env=ofdma``
 hashes like ``env.noma_users=1``. An option added later hashes, at its neutral value, as if
-it did not exist (:mod:`uavmec.experiments.keys`), so adding one orphans no record.
+it did not exist (:mod:`uavmec.sweeps.keys`), so adding one orphans no record.
 
 Layout under ``results_dir`` (default ``results/`` at the repository root)::
 
@@ -52,7 +52,7 @@ from omegaconf import DictConfig, OmegaConf
 from uavmec.analysis.results import RunRecord, make_record
 from uavmec.errors import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
-from uavmec.experiments.keys import heuristic_payload, learned_payload, stable_section
+from uavmec.sweeps.keys import heuristic_payload, learned_payload, stable_section
 from uavmec.training import config as _schemas  # noqa: F401 (registers the config schemas)
 from uavmec.io import atomic_write_json, atomic_write_text, canonical
 from uavmec.provenance import code_version, provenance
@@ -70,7 +70,7 @@ CONF_DIR = ROOT / "conf"
 LEARNED_ALGOS = ("frl", "maddpg")
 HEURISTIC_ALGOS = ("random", "greedy", "static")
 KEY_VERSION = 2
-"""Of learned runs' keys: 2 hashes the resolved options (:mod:`uavmec.experiments.keys`, where
+"""Of learned runs' keys: 2 hashes the resolved options (:mod:`uavmec.sweeps.keys`, where
 version 1's records are migrated); heuristic runs keep version 1's payload. Bumped when a
 change of the code makes old records incomparable."""
 
@@ -139,8 +139,8 @@ class RunSpec:
         return effective_options(self.algo_config, self.env, Profile.from_dict(self.profile))
 
     def payload(self) -> dict[str, Any]:
-        """The hashed content: :func:`uavmec.experiments.keys.learned_payload` or
-        :func:`~uavmec.experiments.keys.heuristic_payload`."""
+        """The hashed content: :func:`uavmec.sweeps.keys.learned_payload` or
+        :func:`~uavmec.sweeps.keys.heuristic_payload`."""
         if self.learned:
             return learned_payload(self.options(), self.env.to_dict(), self.profile,
                                    seed=self.seed, eval_seed_offset=self.eval_seed_offset)
@@ -407,7 +407,7 @@ def _train_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str
 
 
 def _heuristic_record(spec: RunSpec, cfg: DictConfig, experiment: str) -> RunRecord:
-    from uavmec.evaluation import evaluate_policy
+    from uavmec.training.evaluation import evaluate_policy
     from uavmec.policies import make_heuristic
 
     t0 = time.perf_counter()

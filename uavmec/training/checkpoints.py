@@ -2,7 +2,7 @@
 
 Every checkpoint (``<run_dir>/checkpoints/last.pt``, written by
 :func:`uavmec.training.loop.train`) holds ``"config"``, the run's
-:func:`~uavmec.run_dirs.run_config`. Resuming compares it with the requested one
+:func:`~uavmec.training.run_dirs.run_config`. Resuming compares it with the requested one
 (:func:`check_resume`), and :func:`restore_learner` rebuilds the learner from it,
 so ``python -m uavmec.evaluate policy=checkpoint checkpoint=RUN_DIR`` needs nothing
 but the checkpoint. A checkpoint without ``"config"`` (older code) is refused, naming why.
@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from uavmec.errors import UsageError
-from uavmec.run_dirs import CHECKPOINT, first_difference, lookup
+from uavmec.training.run_dirs import CHECKPOINT, first_difference, lookup
 
 __all__ = ["checkpoint_file", "load_checkpoint", "check_resume", "restore_learner",
            "LEARNER_ENV_KEYS"]
@@ -56,7 +56,7 @@ def load_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], dict[str, 
 def check_resume(ckpt: Mapping[str, Any], requested: Mapping[str, Any], path: Path) -> None:
     """Refuse to resume ``ckpt`` with a config other than its own, naming the first differing key.
 
-    ``requested`` is the :func:`~uavmec.run_dirs.run_config` of the resuming run; a
+    ``requested`` is the :func:`~uavmec.training.run_dirs.run_config` of the resuming run; a
     checkpoint without ``"config"`` (older code) is refused.
     """
     saved = ckpt.get("config")

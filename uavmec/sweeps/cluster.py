@@ -6,7 +6,7 @@ Used by the launcher of ``conf/hydra/launcher/slurm.yaml``
 * :func:`split_cached` composes each job's config the way the job itself will, and
   answers the jobs whose ``records/<key>.json`` already holds a valid record in the
   submitting process (indexed for the asking experiment, exactly as
-  :func:`uavmec.experiments.runs.cached_job`), so re-running a
+  :func:`uavmec.sweeps.runs.cached_job`), so re-running a
   finished sweep submits nothing; unfinished trainings are submitted and resume from
   their checkpoint.
 * :func:`pin_code_path` puts the repository root first on ``PYTHONPATH``: ``sbatch``
@@ -24,7 +24,7 @@ from typing import Any, Sequence
 
 from omegaconf import DictConfig, open_dict
 
-from uavmec.experiments.runs import ROOT, cached_job
+from uavmec.sweeps.runs import ROOT, cached_job
 
 __all__ = ["split_cached", "pin_code_path"]
 

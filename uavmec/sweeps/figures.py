@@ -3,7 +3,7 @@
 Each experiment (``conf/experiment/<name>.yaml``) has one figure,
 ``figures/<name>.png`` and ``.pdf``, drawn by :mod:`uavmec.plotting.figures` from the
 records its index lists (``results/index/<profile label>/<name>/``, the label
-``<profile name>-<hash>``, see :func:`~uavmec.experiments.runs.profile_label`): every run that a
+``<profile name>-<hash>``, see :func:`~uavmec.sweeps.runs.profile_label`): every run that a
 sweep of that experiment at that profile asked for, whether it ran then or was
 found in the cache. Curves are means over seeds with 95 % Student-t bands
 (:mod:`uavmec.analysis.stats`); random, greedy and the analytic lower bound are
@@ -12,7 +12,7 @@ effect, a 95 % CI over seeds and a verdict (:mod:`uavmec.analysis.claims`), the 
 and overhead tables (SPEC §7, §12), one table per figure and how the reproduction was
 run.
 
-``python -m uavmec.experiments.figures profile=quick`` re-aggregates without running
+``python -m uavmec.sweeps.figures profile=quick`` re-aggregates without running
 anything (same keys as ``experiments/reproduce_figures.py``).
 """
 
@@ -33,7 +33,7 @@ from omegaconf import OmegaConf
 from uavmec.analysis.results import RunRecord
 from uavmec.errors import UsageError
 from uavmec.env.config import EnvConfig
-from uavmec.experiments.runs import CONF_DIR, ROOT, ResultStore, resolve_path
+from uavmec.sweeps.runs import CONF_DIR, ROOT, ResultStore, resolve_path
 from uavmec.io import atomic_write_text
 
 __all__ = ["FigureSpec", "FIGURES", "EXPERIMENTS", "figure_records", "write_figure",
@@ -221,7 +221,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
 
 def label_for(profile: str, overrides: Sequence[str] = ()) -> str:
     """The index label of ``profile=<profile> <overrides>`` (composes one sweep job)."""
-    from uavmec.experiments.runs import expand
+    from uavmec.sweeps.runs import expand
 
     return expand([f"profile={profile}", *overrides])[0].spec.profile_name
 
@@ -356,7 +356,7 @@ def missing_note(missing: Sequence[str]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m uavmec.experiments.figures profile=quick [profile.<key>=…] [figures_dir=…]
+    """``python -m uavmec.sweeps.figures profile=quick [profile.<key>=…] [figures_dir=…]
     [docs=…] [results_dir=…] [experiments=a,b]``."""
     args = {"profile": "quick", "results_dir": "results", "figures_dir": "figures",
             "docs": "docs/results.md", "experiments": "all", "force": "false"}
@@ -377,7 +377,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: unknown experiment `{bad[0]}`; choices: {', '.join(EXPERIMENTS)}",
               file=sys.stderr)
         return 2
-    from uavmec.experiments.runs import expand_experiment
+    from uavmec.sweeps.runs import expand_experiment
 
     plan = {e: expand_experiment(e, [f"profile={args['profile']}", *profile_overrides])
             for e in exps or EXPERIMENTS}

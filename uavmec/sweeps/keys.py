@@ -1,6 +1,6 @@
 """Run keys that survive adding an option: what is hashed, and the table that keeps it stable.
 
-A run record is found by its key (:mod:`uavmec.experiments.runs`): the first hex digits of
+A run record is found by its key (:mod:`uavmec.sweeps.runs`): the first hex digits of
 the SHA-256 of the canonical JSON of what determines the run's result. A key must change
 when the result would change, and only then:
 
