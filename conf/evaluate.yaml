@@ -10,6 +10,7 @@ policy: greedy     # random | greedy | static | checkpoint (a trained run: needs
 checkpoint: null   # policy=checkpoint: a run directory or its checkpoints/last.pt
 seed: null         # null: 0 for a heuristic, the run's own seed for policy=checkpoint
 eval_seed_offset: 1000003   # as in `uavmec.train`: env seed = seed + this (0: seed is the env seed)
+imports: []        # Python modules or .py files to import first (a checkpoint of an algorithm defined outside the framework)
 device: cpu
 out_dir: null      # null: a new outputs/evaluate/<policy>-seed<S>-<time> per command
 eval:

@@ -16,6 +16,7 @@ eval_seed_offset: 1000003  # evaluation envs use seed + this, as in `uavmec.trai
 results_dir: results       # relative paths are relative to the repository root
 experiment_name: adhoc     # set by each conf/experiment/*.yaml; names the index of its runs
 threads: 1                 # torch threads per job (n_jobs × threads ≈ cores)
+imports: []                # Python modules or .py files to import first (an algorithm defined outside the framework)
 keep_checkpoints: false    # keep runs/<key>/checkpoints/last.pt after the record is written
 
 hydra:

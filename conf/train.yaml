@@ -14,6 +14,7 @@ eval_seed_offset: 1000003     # evaluation envs use seed + this: never a trainin
 baselines: true               # also evaluate random and greedy on the same seeds at the end
 progress: true                # tqdm bar
 threads: 1                    # torch CPU threads; small nets gain little from more, and lose a lot when cores are shared
+imports: []                   # Python modules or .py files to import first: an algorithm defined outside the framework registers itself (docs/guides/add-an-algorithm.md)
 
 hydra:
   run:

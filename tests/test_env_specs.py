@@ -93,3 +93,18 @@ def test_observations_are_order_one():
         x = td[key]
         assert torch.isfinite(x).all()
         assert x.abs().max() < 20.0, key
+
+
+def test_group_map_names_every_agent_of_every_group():
+    """TorchRL's multi-agent convention (BenchMARL reads it): one entry per group, its agents
+    in the order of the group's agent dimension of every spec."""
+    import uavmec
+
+    env = uavmec.make_env(batch_size=(2,), num_uavs=3, num_devices=6)
+    gm = env.group_map
+    assert gm == {"uav": ["uav_0", "uav_1", "uav_2"], "bs": ["bs_0"]}
+    for group, agents in gm.items():
+        assert env.full_action_spec[group, "action"].shape[:2] == (2, len(agents))
+        assert env.full_observation_spec[group, "observation"].shape[1] == len(agents)
+        assert env.full_reward_spec[group, "reward"].shape[1] == len(agents)
+    assert uavmec.make_env().group_map["uav"] == [f"uav_{i}" for i in range(5)]

@@ -342,7 +342,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
     assert rc == 0
     label = plan["fig1_rewards"][0].spec.profile_name
     for name in EXPECTED:
-        assert len(store.index_keys(label, name)) == len(plan[name])
+        assert len(store.index_keys(label, name)) == len({j.key for j in plan[name]})
         png, pdf = figs / f"{name}.png", figs / f"{name}.pdf"
         assert png.read_bytes()[:4] == b"\x89PNG" and pdf.read_bytes()[:4] == b"%PDF"
     text = docs.read_text()

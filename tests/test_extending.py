@@ -159,3 +159,45 @@ def test_every_relative_link_names_an_existing_file() -> None:
             if not (f.parent / target.split("#", 1)[0]).exists():
                 broken.append(f"{f.relative_to(ROOT)}: {target}")
     assert checked > 20 and not broken, broken
+
+
+# ----------------------------------------------------------------------------- an algorithm
+def test_an_algorithm_registered_from_outside_the_framework_trains_and_sweeps(tmp_path):
+    """docs/examples/maddpg_huber.py (docs/guides/add-an-algorithm.md): one file, one YAML,
+    one registry entry; make_learner builds its loss with its YAML's defaults, its TD loss is
+    the Huber loss, and the sweep app trains it (imports=…, hydra.searchpath) into a record
+    that states its options."""
+    import torch
+    from hydra import compose
+
+    from uavmec.training.config import ALGORITHMS, import_user_modules
+    from uavmec.training.learner import make_learner
+
+    path = str(EXAMPLES / "maddpg_huber.py")
+    name = import_user_modules([path])[0]
+    ex = sys.modules[name]
+    assert "maddpg_huber" in ALGORITHMS and ALGORITHMS["maddpg_huber"].yaml == ex.YAML
+    net = {"actor_hidden": [8], "local_critic_hidden": [8], "global_critic_hidden": [8],
+           "activation": "relu"}
+    learner = make_learner("maddpg_huber", EnvConfig(num_devices=4, num_uavs=2), net=net, seed=0)
+    assert isinstance(learner.loss, ex.MADDPGHuberLoss) and learner.loss.huber_delta == 1.0
+    with pytest.raises(ValueError, match="huber_deltaa"):
+        make_learner("maddpg_huber", EnvConfig(), net=net, huber_deltaa=2.0)
+    q = torch.tensor([[[0.5]], [[4.0]]])  # [N=2, n=1, 1]; errors 0.5 and 4 against y = 0
+    y = torch.zeros_like(q)
+    assert float(learner.loss.td_loss(q, y)) == pytest.approx((0.5 * 0.5 ** 2 + (4.0 - 0.5)) / 2)
+    # the sweep app: a tiny training through the job path, found through `imports`
+    searchpath = f"hydra.searchpath=[file://{EXAMPLES / 'conf'}]"
+    with R.compose_context():
+        cfg = compose("sweep", overrides=[
+            searchpath, "algo=maddpg_huber", f"imports=[{path}]", "algo.huber_delta=0.5",
+            "profile=smoke", "profile.iterations=2", "profile.warmup_iters=1",
+            "profile.updates_per_iter=2", "profile.num_envs=2", "profile.eval_episodes=1",
+            "env.num_devices=4", "env.num_uavs=2", "env.episode_slots=12",
+            f"results_dir={tmp_path}"])
+    spec = R.spec_from_cfg(cfg)
+    assert spec.learned and spec.options()["huber_delta"] == 0.5
+    out = R.run_job(cfg)
+    rec = R.ResultStore(tmp_path).load(out["key"])
+    assert rec.algo == "maddpg_huber" and rec.extra["options"]["huber_delta"] == 0.5
+    assert rec.extra["critic_updates"] > 0 and rec.policy == "maddpg_huber"

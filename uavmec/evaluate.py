@@ -30,6 +30,7 @@ from uavmec.training.evaluation import evaluate_policy
 from uavmec.io import atomic_write_json
 from uavmec.policies import HEURISTICS, make_heuristic
 from uavmec.provenance import provenance
+from uavmec.training.config import import_user_modules
 from uavmec.training.run_dirs import claim_run_dir, fresh_dir
 
 DEFAULT_EPISODES = 16
@@ -73,6 +74,7 @@ def _trained(cfg: DictConfig, device: str, seed: int | None, episodes: int | Non
 @hydra.main(config_path=CONF_DIR, config_name="evaluate", version_base="1.3")
 @refuse_bad_input
 def main(cfg: DictConfig) -> dict:
+    import_user_modules(cfg.get("imports"))  # an algorithm of the user's registers itself
     names = sorted(HEURISTICS) + ["checkpoint"]
     if cfg.policy not in names:
         raise UsageError(f"`policy` must be one of {', '.join(names)}, got `{cfg.policy}`")

@@ -29,7 +29,7 @@ from uavmec.provenance import provenance
 from uavmec.analysis.overhead import overhead_bits
 from uavmec.training.run_dirs import claim_run_dir, default_run_dir, run_config
 from uavmec.errors import UsageError
-from uavmec.training.config import options_of
+from uavmec.training.config import import_user_modules, options_of
 from uavmec.training.loop import Profile, train, training_env_config, write_metrics
 
 
@@ -46,6 +46,7 @@ def write_config_files(run_dir: Path, cfg: DictConfig) -> None:
 @hydra.main(config_path=CONF_DIR, config_name="train", version_base="1.3")
 @refuse_bad_input
 def main(cfg: DictConfig) -> dict:
+    import_user_modules(cfg.get("imports"))  # an algorithm of the user's registers itself
     seed = check_int("seed", cfg.seed)
     threads = check_int("threads", cfg.threads, minimum=1)
     eval_seed_offset = check_int("eval_seed_offset", cfg.eval_seed_offset)

@@ -51,6 +51,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
 from uavmec.analysis.stats import MeanCI, get_path, group_by, mean_ci, sort_key
 from uavmec.env.config import EnvConfig
+from uavmec.training.config import is_learned
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -156,8 +157,9 @@ class RunRecord:
         """Raise ValueError naming the first malformed field."""
         if self.schema_version != SCHEMA_VERSION:
             raise ValueError(f"schema_version: expected {SCHEMA_VERSION}, got {self.schema_version}")
-        if self.algo not in ALGOS:
-            raise ValueError(f"algo: expected one of {ALGOS}, got {self.algo!r}")
+        if self.algo not in ALGOS and not is_learned(self.algo):
+            raise ValueError(f"algo: expected one of {ALGOS} or a registered algorithm, got "
+                             f"{self.algo!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed: expected an int, got {self.seed!r}")
         if not isinstance(self.env, Mapping):
@@ -203,7 +205,7 @@ def policy_of(record: RunRecord) -> str:
     """``algo``, with ``+prior`` for a learner trained as a residual on the greedy prior
     (the ``prior`` its record states: ``extra.options``, else ``extra.algo_config``; SPEC
     §10b), e.g. ``frl+prior``. Heuristics are their own name."""
-    if record.algo not in ("frl", "maddpg"):
+    if not is_learned(record.algo):
         return record.algo
     prior = (record.extra.get("options") or record.extra.get("algo_config") or {}).get("prior")
     if prior in (None, "none"):

@@ -202,6 +202,13 @@ class TwoHopAoIEnv(EnvBase):
         self._action_rng = CounterStream(int(seed), ACTIONS)  # rand_action's stream
 
     @property
+    def group_map(self) -> dict[str, list[str]]:
+        """The agents of each group, by name, as TorchRL's multi-agent envs expose them
+        (``MarlGroupMapType``; what BenchMARL's tasks read): ``{"uav": ["uav_0", …,
+        "uav_{M-1}"], "bs": ["bs_0"]}``, in the order of the groups' agent dimension."""
+        return {"uav": [f"uav_{i}" for i in range(self.cfg.num_uavs)], "bs": ["bs_0"]}
+
+    @property
     def rng_name(self) -> str:
         """Which of :data:`RNGS` ``self.rng`` is."""
         return "splitmix64" if isinstance(self.rng, CounterStream) else "torch"

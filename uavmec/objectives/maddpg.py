@@ -131,11 +131,16 @@ class MADDPGLoss(TwoGroupLoss):
         for group, n in (("uav", uav_a.shape[-2]), ("bs", 1)):
             rows = joint.unsqueeze(-2).expand(*joint.shape[:-1], n, joint.shape[-1])
             q = self.central_q(group, getattr(self, f"{group}_critic_params"), state, rows)
-            out[f"loss_critic_{group}"] = squared_error_per_agent(q, targets[group])
+            out[f"loss_critic_{group}"] = self.td_loss(q, targets[group])
             out[f"pred_value_{group}"] = q.detach().mean()
             out[f"target_value_{group}"] = targets[group].mean()
         out["loss_critic"] = out["loss_critic_uav"] + out["loss_critic_bs"]
         return TensorDict(out, batch_size=[])
+
+    def td_loss(self, q: Tensor, target: Tensor) -> Tensor:
+        """The critics' loss of their TD errors: ``Σ_i mean_N (Q_i − y_i)²`` (a subclass may
+        change it: ``docs/examples/maddpg_huber.py``)."""
+        return squared_error_per_agent(q, target)
 
     # ----------------------------------------------------------- actors
     def actor_terms(self, tensordict: TensorDictBase) -> dict[str, Tensor]:

@@ -109,7 +109,9 @@ class RunSpec:
 
     @property
     def learned(self) -> bool:
-        return self.algo in LEARNED_ALGOS
+        from uavmec.training.config import is_learned
+
+        return is_learned(self.algo)
 
     @property
     def policy(self) -> str:
@@ -174,15 +176,21 @@ def profile_label(profile: Mapping[str, Any]) -> str:
 def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:
     """The :class:`RunSpec` of a composed sweep config; refuses bad values naming the key."""
     node = cfg if isinstance(cfg, DictConfig) else OmegaConf.create(dict(cfg))
+    from uavmec.training.config import import_user_modules, is_learned
+
+    try:
+        import_user_modules(node.get("imports"))  # an algorithm of the user's registers itself
+    except (ImportError, OSError, ValueError) as err:
+        raise UsageError(f"`imports`: {err}") from None
     algo = OmegaConf.to_container(node.algo, resolve=True)
     if not isinstance(algo, dict) or "name" not in algo:
         raise UsageError("`algo` must be a config node with a `name`")
     name = algo["name"]
-    if name not in LEARNED_ALGOS + HEURISTIC_ALGOS:
-        raise UsageError(f"`algo` must be one of {', '.join(LEARNED_ALGOS + HEURISTIC_ALGOS)}; "
-                         f"got `{name}`")
+    if not is_learned(name) and name not in HEURISTIC_ALGOS:
+        raise UsageError(f"`algo` must be a learned algorithm or one of "
+                         f"{', '.join(HEURISTIC_ALGOS)}; got `{name}`")
     track = None
-    if name in LEARNED_ALGOS:
+    if is_learned(name):
         from uavmec.training.config import options_of
 
         learning = OmegaConf.to_container(node.learning, resolve=True) if "learning" in node \

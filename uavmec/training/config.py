@@ -28,8 +28,8 @@ from typing import Any, Mapping, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
-__all__ = ["LearningConfig", "MADDPGConfig", "FRLConfig", "ALGORITHM_CONFIGS",
-           "register_algorithm", "LEARNING_KEYS", "FRL_LEARNING_KEYS", "ENV_SIDE_KEYS",
+__all__ = ["LearningConfig", "MADDPGConfig", "FRLConfig", "ALGORITHMS", "AlgorithmEntry",
+           "ALGORITHM_CONFIGS", "register_algorithm", "is_learned", "import_user_modules", "LEARNING_KEYS", "FRL_LEARNING_KEYS", "ENV_SIDE_KEYS",
            "options_of", "yaml_values", "CONF_DIR"]
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
@@ -95,8 +95,20 @@ class FRLConfig:
     compile_update: bool
 
 
-ALGORITHM_CONFIGS: dict[str, type] = {}
-"""Learned algorithms by name, with their config dataclass."""
+@dataclass
+class AlgorithmEntry:
+    """One learned algorithm of the registry: the types of its own options, the YAML of
+    their values, and the function that builds its loss (set by the module that defines
+    it; :func:`uavmec.training.learner.make_learner` calls it)."""
+
+    config: type | None
+    yaml: Path
+    build: Any = None
+
+
+ALGORITHMS: dict[str, AlgorithmEntry] = {}
+"""The learned algorithms by name (the registry: :func:`register_algorithm`)."""
+ALGORITHM_CONFIGS = ALGORITHMS  # older name
 
 LEARNING_KEYS = tuple(f.name for f in dataclasses.fields(LearningConfig) if f.name != "name")
 """The learning options (keys of ``conf/learning/*.yaml`` but ``name``)."""
@@ -106,10 +118,57 @@ ENV_SIDE_KEYS = ("uav_reward", "shaping", "shaping_scale")
 """Learning options that act on the training env, not on the learner."""
 
 
-def register_algorithm(name: str, config: type) -> None:
-    """Register a learned algorithm's config dataclass (as Hydra's ``algo/<name>_schema``)."""
-    ALGORITHM_CONFIGS[name] = config
-    ConfigStore.instance().store(group="algo", name=f"{name}_schema", node=config)
+def register_algorithm(name: str, config: type | None = None, *, build: Any = None,
+                       yaml: str | Path | None = None) -> None:
+    """Add (or update) learned algorithm ``name`` in the registry.
+
+    ``config``: the dataclass of its own options' types, stored as Hydra's
+    ``algo/<name>_schema`` (a YAML may name it in its defaults list); ``yaml``: the file of
+    their values (default ``conf/algo/<name>.yaml``), which also gives ``make_learner`` its
+    defaults; ``build(env_cfg, net, hp, common) -> (loss, federation or None)``: its loss
+    (``docs/guides/add-an-algorithm.md``). Keywords left out keep what was registered."""
+    old = ALGORITHMS.get(name)
+    entry = AlgorithmEntry(
+        config=config if config is not None else (old.config if old else None),
+        yaml=Path(yaml) if yaml is not None else (old.yaml if old else
+                                                  CONF_DIR / "algo" / f"{name}.yaml"),
+        build=build if build is not None else (old.build if old else None))
+    ALGORITHMS[name] = entry
+    if config is not None:
+        ConfigStore.instance().store(group="algo", name=f"{name}_schema", node=config)
+
+
+def import_user_modules(paths: Any) -> list[str]:
+    """Import each of ``paths`` (a module name, or a ``.py`` file, relative to the working
+    directory) once, so that an algorithm it defines registers itself before a run is built
+    (the ``imports`` key of ``conf/train.yaml`` and ``conf/sweep.yaml``). Returns their names."""
+    import importlib
+    import importlib.util
+    import sys
+
+    names = []
+    for item in list(paths or ()):
+        item = str(item)
+        if item.endswith(".py"):
+            path = Path(item).resolve()
+            name = f"uavmec_user_{path.stem}"
+            if name not in sys.modules:
+                spec = importlib.util.spec_from_file_location(name, path)
+                if spec is None or spec.loader is None or not path.is_file():
+                    raise ValueError(f"`imports`: no Python file at {path}")
+                module = importlib.util.module_from_spec(spec)
+                sys.modules[name] = module
+                spec.loader.exec_module(module)
+        else:
+            name = item
+            importlib.import_module(name)
+        names.append(name)
+    return names
+
+
+def is_learned(name: str) -> bool:
+    """Whether ``name`` is a registered learned algorithm."""
+    return name in ALGORITHMS
 
 
 ConfigStore.instance().store(group="learning", name="schema", node=LearningConfig,
@@ -132,8 +191,13 @@ def _yaml(group: str, name: str) -> dict[str, Any]:
 
 
 def yaml_values(group: str, name: str) -> dict[str, Any]:
-    """The values of ``conf/<group>/<name>.yaml`` (what Hydra composes for ``<group>=<name>``),
-    a copy."""
+    """The values of ``conf/<group>/<name>.yaml`` (what Hydra composes for ``<group>=<name>``;
+    for ``algo``, the registered algorithm's YAML), a copy."""
+    if group == "algo" and name in ALGORITHMS:
+        path = ALGORITHMS[name].yaml
+        node = OmegaConf.to_container(OmegaConf.load(path))
+        node.pop("defaults", None)
+        return node
     return dict(_yaml(group, name))
 
 

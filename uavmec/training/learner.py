@@ -21,7 +21,8 @@ counters, so a run can be checkpointed and resumed exactly.
 from __future__ import annotations
 
 import re
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 from tensordict import TensorDictBase
@@ -363,7 +364,29 @@ def _algorithm_defaults(name: str) -> dict[str, Any]:
     return {**out, "tau": TAU_DEFAULT, "device": None, "seed": None}
 
 
-_DEFAULTS: dict[str, dict[str, Any]] = {name: _algorithm_defaults(name) for name in ALGOS}
+class _Defaults(Mapping):
+    """``make_learner``'s defaults of every registered algorithm (:func:`_algorithm_defaults`),
+    read from its YAML when asked."""
+
+    def __getitem__(self, name: str) -> dict[str, Any]:
+        from uavmec.training.config import ALGORITHMS
+
+        if name not in ALGORITHMS:
+            raise KeyError(name)
+        return _algorithm_defaults(name)
+
+    def __iter__(self):
+        from uavmec.training.config import ALGORITHMS
+
+        return iter(ALGORITHMS)
+
+    def __len__(self) -> int:
+        from uavmec.training.config import ALGORITHMS
+
+        return len(ALGORITHMS)
+
+
+_DEFAULTS: Mapping[str, dict[str, Any]] = _Defaults()
 """Hyper-parameters each algorithm accepts, with defaults (SPEC §10)."""
 
 
@@ -381,12 +404,50 @@ def common_init_(params: TensorDictBase) -> TensorDictBase:
     return params
 
 
+def build_maddpg(env_cfg: EnvConfig, net: NetworkConfig, hp: Mapping[str, Any],
+                 common: Mapping[str, Any]) -> tuple[TwoGroupLoss, None]:
+    """MADDPG's loss (the registry's ``build``: ``hp`` every option, ``common`` the critic and
+    actor options every loss takes)."""
+    return MADDPGLoss.from_config(env_cfg, net=net, gamma=hp["gamma"], device=hp["device"],
+                                  **common), None
+
+
+def build_frl(env_cfg: EnvConfig, net: NetworkConfig, hp: Mapping[str, Any],
+              common: Mapping[str, Any]) -> tuple[TwoGroupLoss, Federation | None]:
+    """FRL's loss and its federation (the registry's ``build``)."""
+    loss = FRLLoss.from_config(env_cfg, net=net, gamma=hp["gamma"],
+                               use_local_critics=hp["use_local_critics"],
+                               twin_global=hp["twin_global"], policy_noise=hp["policy_noise"],
+                               noise_clip=hp["noise_clip"], device=hp["device"], **common)
+    if hp["federation_init"] not in ("independent", "common"):
+        raise ValueError(f"federation_init must be independent or common, got "
+                         f"{hp['federation_init']!r}")
+    if hp["federation_init"] == "common":
+        common_init_(loss.uav_actor_params)
+        common_init_(loss.target_uav_actor_params)
+    federation = None
+    if hp["federation_every"] is not None:
+        federation = Federation(num_agents=env_cfg.num_uavs, weight=hp["federation_weight"],
+                                every=int(hp["federation_every"]))
+    return loss, federation
+
+
+def _register_builtins() -> None:
+    from uavmec.training.config import FRLConfig, MADDPGConfig, register_algorithm
+
+    register_algorithm("maddpg", MADDPGConfig, build=build_maddpg)
+    register_algorithm("frl", FRLConfig, build=build_frl)
+
+
+_register_builtins()
+
+
 def resolved_options(algo: str, **hyper: Any) -> dict[str, Any]:
     """Every option :func:`make_learner` ``(algo, **hyper)`` runs with: ``algo``'s defaults
     (:data:`_DEFAULTS`) with ``hyper`` on top, unknown keys refused by name; ``learn`` a tuple.
     What a record states as the options a run ran (``"options"``: no null left)."""
     if algo not in _DEFAULTS:
-        raise ValueError(f"unknown algo {algo!r}; choices: {', '.join(ALGOS)}")
+        raise ValueError(f"unknown algo {algo!r}; choices: {', '.join(_DEFAULTS)}")
     unknown = sorted(set(hyper) - set(_DEFAULTS[algo]))
     if unknown:
         raise ValueError(f"unknown hyper-parameter {unknown[0]!r} for algo {algo!r}; "
@@ -434,30 +495,15 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
         net = NetworkConfig.preset(net)
     elif not isinstance(net, NetworkConfig):
         net = NetworkConfig.from_dict(net)
+    from uavmec.training.config import ALGORITHMS
+
+    build = ALGORITHMS[algo].build
+    if build is None:
+        raise ValueError(f"algo {algo!r} is registered without a `build` function")
     with torch.random.fork_rng(devices=[], enabled=hp["seed"] is not None):
         if hp["seed"] is not None:
             torch.manual_seed(int(hp["seed"]))
-        if algo == "maddpg":
-            loss: TwoGroupLoss = MADDPGLoss.from_config(env_cfg, net=net, gamma=hp["gamma"],
-                                                        device=hp["device"], **common)
-        else:
-            loss = FRLLoss.from_config(env_cfg, net=net, gamma=hp["gamma"],
-                                       use_local_critics=hp["use_local_critics"],
-                                       twin_global=hp["twin_global"],
-                                       policy_noise=hp["policy_noise"],
-                                       noise_clip=hp["noise_clip"], device=hp["device"],
-                                       **common)
-    federation = None
-    if algo == "frl":
-        if hp["federation_init"] not in ("independent", "common"):
-            raise ValueError(f"federation_init must be independent or common, got "
-                             f"{hp['federation_init']!r}")
-        if hp["federation_init"] == "common":
-            common_init_(loss.uav_actor_params)
-            common_init_(loss.target_uav_actor_params)
-        if hp["federation_every"] is not None:
-            federation = Federation(num_agents=env_cfg.num_uavs, weight=hp["federation_weight"],
-                                    every=int(hp["federation_every"]))
+        loss, federation = build(env_cfg, net, hp, common)
     learner = Learner(loss, critic_lr=hp["critic_lr"], actor_lr=hp["actor_lr"], tau=hp["tau"],
                       policy_delay=int(hp["policy_delay"]), federation=federation,
                       action_reg=float(hp["action_reg"]),

@@ -309,8 +309,10 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     env_cfg = training_env_config(env_cfg, algo)
     run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
     name, algo = learner_keywords(algo)
-    if name not in ("frl", "maddpg"):
-        raise UsageError(f"`algo` must be one of frl, maddpg; got `{name}`")
+    from uavmec.training.config import ALGORITHMS
+
+    if name not in ALGORITHMS:
+        raise UsageError(f"`algo` must be one of {', '.join(ALGORITHMS)}; got `{name}`")
     for key, where in (("tau", "profile.tau"), ("seed", "seed"), ("device", "device")):
         if key in algo:
             raise UsageError(f"`algo.{key}` is not an algorithm key: set `{where}` instead")
