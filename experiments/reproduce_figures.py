@@ -182,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     from tqdm.auto import tqdm
 
     from uavmec.sweeps.figures import (EXPERIMENTS, FewerRecords, NoRecords, aggregate,
-                                       missing_note)
+                                        expected_runs, summary_lines)
     from uavmec.sweeps.runs import ResultStore, expand_experiment
 
     names = list(EXPERIMENTS) if opts["experiments"] == "all" else opts["experiments"].split(",")
@@ -239,19 +239,11 @@ def main(argv: list[str] | None = None) -> int:
                         experiments=names,
                         meta={"wall_s": time.perf_counter() - t0, "computed": computed,
                               "cached": len(cached), "command": _command(argv)},
-                        expected={n: [(j.key, j.spec.label()) for j in js]
-                                  for n, js in plan.items()},
-                        force=opts["force"].lower() == "true")
+                        expected=expected_runs(plan), force=opts["force"].lower() == "true")
     except (NoRecords, FewerRecords) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
-    for name, (png, _) in out["figures"].items():
-        print(f"{name}: {out['records'][name]} records{missing_note(out['missing'][name])} "
-              f"-> {_show(png)} (+ .pdf)")
-    for name in out["skipped"]:
-        print(f"{name}: 0 records, figure not written")
-    if out["docs"]:
-        print(f"wrote {_show(out['docs'])}")
+    print("\n".join(summary_lines(out)))
     print(f"total wall time {(time.perf_counter() - t0) / 60:.1f} min")
     if failures:
         print(f"{len(failures)} sweep(s) failed: {', '.join(n for n, _ in failures)}; "

@@ -31,7 +31,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from uavmec.analysis.results import RunRecord
 from uavmec.sweeps.runs import ROOT, ResultStore, compose_context, run_job
 from uavmec.io import atomic_write_text
-from uavmec.provenance import machine_class, provenance
+from uavmec.provenance import machine_class, provenance, same_machine_class
 
 __all__ = ["Canary", "CANARIES", "TOLERANCE", "CANARY_DIR", "Comparison", "compare",
            "run_canary", "check", "class_digest", "main"]
@@ -125,8 +125,7 @@ def _flat(value: Any, prefix: str) -> Iterable[tuple[str, Any]]:
 def compare(name: str, now: RunRecord, ref: RunRecord, ref_path: str) -> Comparison:
     """``now`` against the committed ``ref``: exact on the same machine class, else within
     :data:`TOLERANCE` on BS and UAV AoI."""
-    exact = machine_class(now.extra.get("provenance")) is not None and \
-        machine_class(now.extra.get("provenance")) == machine_class(ref.extra.get("provenance"))
+    exact = same_machine_class(now.extra.get("provenance"), ref.extra.get("provenance"))
     if exact:
         a, b = now.to_dict(), ref.to_dict()
         for field in COMPARED:

@@ -38,7 +38,7 @@ from uavmec.io import atomic_write_text
 
 __all__ = ["FigureSpec", "FIGURES", "EXPERIMENTS", "figure_records", "write_figure",
            "results_page", "label_for", "aggregate", "NoRecords", "FewerRecords", "page_counts",
-           "missing_note", "actor_presets",
+           "missing_note", "expected_runs", "summary_lines", "actor_presets",
            "machine_description", "main"]
 
 Paths = tuple[Path, Path]
@@ -355,6 +355,22 @@ def missing_note(missing: Sequence[str]) -> str:
     return f", {len(missing)} missing: {names}{', …' if len(missing) > MISSING_SHOWN else ''}"
 
 
+def expected_runs(plan: Mapping[str, Sequence[Any]]) -> dict[str, list[tuple[str, str]]]:
+    """``aggregate``'s ``expected``: ``{experiment: [(key, label), ...]}`` of a plan of jobs."""
+    return {e: [(j.key, j.spec.label()) for j in js] for e, js in plan.items()}
+
+
+def summary_lines(out: Mapping[str, Any]) -> list[str]:
+    """What a command prints of :func:`aggregate`'s result: one line per figure (records,
+    missing runs, files), the skipped experiments and the results page."""
+    lines = [f"{e}: {out['records'][e]} records{missing_note(out['missing'][e])} "
+             f"-> {_show(png)} (+ .pdf)" for e, (png, _) in out["figures"].items()]
+    lines += [f"{e}: 0 records, figure not written" for e in out["skipped"]]
+    if out["docs"]:
+        lines.append(f"wrote {_show(out['docs'])}")
+    return lines
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m uavmec.sweeps.figures profile=quick [profile.<key>=…] [figures_dir=…]
     [docs=…] [results_dir=…] [experiments=a,b]``."""
@@ -385,19 +401,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = aggregate(label=label_for(args["profile"], profile_overrides),
                         results_dir=args["results_dir"], figures_dir=args["figures_dir"],
                         docs=args["docs"] or None, experiments=exps,
-                        expected={e: [(j.key, j.spec.label()) for j in js]
-                                  for e, js in plan.items()},
-                        force=args["force"].lower() == "true")
+                        expected=expected_runs(plan), force=args["force"].lower() == "true")
     except (NoRecords, FewerRecords) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    for e, (png, _) in out["figures"].items():
-        print(f"{e}: {out['records'][e]} records{missing_note(out['missing'][e])} "
-              f"-> {_show(png)} (+ .pdf)")
-    for e in out["skipped"]:
-        print(f"{e}: 0 records, figure not written")
-    if out["docs"]:
-        print(f"wrote {_show(out['docs'])}")
+    print("\n".join(summary_lines(out)))
     return 0
 
 

@@ -29,7 +29,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
 __all__ = ["LearningConfig", "MADDPGConfig", "FRLConfig", "ALGORITHMS", "AlgorithmEntry",
-           "ALGORITHM_CONFIGS", "register_algorithm", "is_learned", "import_user_modules", "LEARNING_KEYS", "FRL_LEARNING_KEYS", "ENV_SIDE_KEYS",
+           "register_algorithm", "is_learned", "import_user_modules", "LEARNING_KEYS", "FRL_LEARNING_KEYS", "ENV_SIDE_KEYS",
            "options_of", "yaml_values", "CONF_DIR"]
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
@@ -108,7 +108,6 @@ class AlgorithmEntry:
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {}
 """The learned algorithms by name (the registry: :func:`register_algorithm`)."""
-ALGORITHM_CONFIGS = ALGORITHMS  # older name
 
 LEARNING_KEYS = tuple(f.name for f in dataclasses.fields(LearningConfig) if f.name != "name")
 """The learning options (keys of ``conf/learning/*.yaml`` but ``name``)."""
