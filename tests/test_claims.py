@@ -17,7 +17,7 @@ from hydra import compose
 
 from uavmec.analysis.claims import all_claims, claims_markdown, learner_claims, model_claims
 from uavmec.analysis.results import make_record
-from uavmec.analysis.stats import VERDICTS
+from uavmec.analysis.stats import MAGNITUDE_VERDICTS, VERDICTS
 from uavmec.env.config import EnvConfig
 from uavmec.sweeps import figures as XF
 from uavmec.sweeps import runs as R
@@ -52,8 +52,11 @@ def check_claim_rows(page: str) -> list[list[str]]:
     rows = claim_rows(page)
     assert rows, "no claim rows"
     for cells in rows:
-        assert len(cells) == 10, cells
-        effect, ci, word = cells[6], cells[7], cells[9].strip("*")
+        assert len(cells) == 12, cells
+        effect, ci = cells[6], cells[7]
+        word = cells[9].split(" ⚠ ")[0].strip("*")
+        assert cells[11] in MAGNITUDE_VERDICTS, cells
+        assert (cells[10] == "–") == (cells[11] == "–"), cells
         if effect.startswith(("K*", "no crossing")):  # the crossing row: K* and its interval
             assert ci.startswith("[") or ci.startswith("none in"), cells
         else:
@@ -133,6 +136,62 @@ def test_pooled_and_learner_rows_by_hand():
     # a single seed: an effect without interval, and no verdict
     one = [r for r in all_claims([x for x in recs if x.seed == 0]) if r.effect is not None]
     assert one and all(r.verdict == "needs ≥ 2 seeds" and not r.effect.has_ci for r in one)
+
+
+def test_magnitude_verdicts_by_hand():
+    """FRL 20 % ± 2 % better than MADDPG: the direction agrees, the paper's 38 % is outside
+    the interval (refuted); 36–40 % better: consistent. UAV compute 28 % better at K = 24:
+    consistent; at K = 18 no magnitude is claimed. The crossing between K = 9 and 24 at
+    K* ≈ 16 with the paper's 16 inside its interval: consistent; a crossing at K* ≈ 13 with
+    a tight interval: refuted."""
+    def frl_rows(gain: float):
+        recs = []
+        for s, d in enumerate((0.0, 0.02, -0.02)):
+            recs += [rec("maddpg", s, 10.0), rec("frl", s, 10.0 * (1 - gain - d))]
+        return {r.claim: r for r in learner_claims(recs)}["FRL vs MADDPG"]
+    low = frl_rows(0.20)
+    assert low.verdict == "agrees" and low.magnitude == "+38.0 %"
+    assert low.magnitude_verdict == "magnitude refuted"
+    assert frl_rows(0.38).magnitude_verdict == "magnitude consistent"
+    recs = []
+    for s, d in enumerate((0.0, 0.3, -0.3)):
+        recs += [rec("greedy", s, 10.0 + d, num_devices=9),
+                 rec("greedy", s, 9.0 + d, num_devices=9, uav_compute=False),
+                 rec("greedy", s, 12.0, num_devices=18),
+                 rec("greedy", s, 12.4 + d, num_devices=18, uav_compute=False),
+                 rec("greedy", s, 0.72 * (20.0 + d), num_devices=24),
+                 rec("greedy", s, 20.0 + d, num_devices=24, uav_compute=False)]
+    rows = {(r.claim, r.setting): r for r in model_claims(recs)}
+    k24 = rows[("UAV compute vs relay-only", "K = 24")]
+    assert k24.magnitude == "+28.0 %" and k24.magnitude_verdict == "magnitude consistent"
+    assert rows[("UAV compute vs relay-only", "K = 18")].magnitude_verdict == "–"
+    cross = rows[("UAV compute vs relay-only: crossing", "K ∈ {9, 18, 24}")]
+    assert cross.magnitude == "K ≈ 16" and cross.magnitude_verdict == "magnitude consistent"
+    md = claims_markdown(list(rows.values()))
+    assert "magnitude consistent" in md
+    tight = [r for r in recs if not (r.get("num_devices") == 18)]
+    for s in (0, 1, 2):
+        tight += [rec("greedy", s, 12.0, num_devices=18),
+                  rec("greedy", s, 14.0, num_devices=18, uav_compute=False)]
+    cross = [r for r in model_claims(tight) if r.claim.endswith("crossing")][0]
+    assert cross.effect_text.startswith("K* ≈ 1") and cross.magnitude_verdict == "magnitude refuted"
+
+
+def test_failed_learner_rows_are_flagged():
+    """A learned policy at ≥ 0.9× random's BS AoI on the same seeds is flagged on the rows
+    it enters; one clearly below is not."""
+    recs = []
+    for s in (0, 1, 2):
+        recs += [rec("random", s, 20.0), rec("random", s, 20.0, noma_users=1),
+                 rec("frl", s, 19.0 + 0.1 * s), rec("frl", s, 19.5, noma_users=1),
+                 rec("maddpg", s, 12.0 + 0.1 * s), rec("maddpg", s, 12.5, noma_users=1)]
+    rows = model_claims(recs) + learner_claims(recs)
+    noma = {r.policy: r for r in rows if r.claim == "PD-NOMA vs OFDMA"
+            and r.setting == "default scenario"}
+    assert noma["frl"].failed.startswith("frl 0.9") and noma["maddpg"].failed == ""
+    vs = [r for r in rows if r.claim == "FRL vs MADDPG"][0]
+    assert "frl" in vs.failed and "maddpg" not in vs.failed
+    assert "⚠ learner failed: frl" in claims_markdown(rows)
 
 
 # ----------------------------------------------------------------------------- real records

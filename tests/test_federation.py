@@ -144,3 +144,30 @@ def test_federation_schedule() -> None:
     loss = _loss()
     with pytest.raises(ValueError, match="agent dim"):
         federate_(loss.bs_actor_params, federation_matrix(M, 0.5))
+
+
+def test_frl_starts_from_one_common_initialisation() -> None:
+    """SPEC §10: federated UAV actors start from one initialisation (FedAvg's broadcast):
+    before the first round every UAV actor (and its target) is the same; with
+    ``federation_weight=1`` a round leaves them as they are; ``independent`` is the
+    ablation with M different initialisations."""
+    from uavmec.objectives import fake_batch
+    from uavmec.training.learner import make_learner
+
+    learner = make_learner("frl", CFG, net=NET, seed=0)            # learning=paper: common
+    for params in (learner.loss.uav_actor_params, learner.loss.target_uav_actor_params):
+        for leaf in params.values(True, True):
+            assert all(torch.equal(leaf[0], leaf[m]) for m in range(1, M))
+    independent = make_learner("frl", CFG, net=NET, seed=0, federation_init="independent")
+    assert any(not torch.equal(leaf[0], leaf[1])
+               for leaf in independent.loss.uav_actor_params.values(True, True))
+    lone = make_learner("frl", CFG, net=NET, seed=0, federation_weight=1.0, federation_every=1,
+                        policy_delay=1, federation_init="independent")
+    batch = fake_batch(CFG, 8, generator=torch.Generator().manual_seed(0))
+    for _ in range(2):
+        lone.update(batch)
+    before = {k: v.clone() for k, v in lone.loss.uav_actor_params.items(True, True)}
+    lone.federation(lone.loss.uav_actor_params)                 # one round at w = 1
+    for key, leaf in before.items():
+        assert torch.equal(lone.loss.uav_actor_params.get(key), leaf)
+    assert lone.federation_rounds == 2

@@ -116,6 +116,10 @@ def test_reward_centring_shifts_targets_by_the_running_mean() -> None:
 @pytest.mark.parametrize("algo", ["frl", "maddpg"])
 @pytest.mark.parametrize("score_head", ["mlp", "shared", "cell"])
 def test_fresh_residual_policy_is_exactly_greedy(algo: str, score_head: str) -> None:
+    """The untrained residual policy is the prior, and the prior (greedy's observation-only
+    twin) plays greedy's episodes exactly: for stage-0 devices A^U = A^B (the last task
+    delivered to the UAV is the last one delivered to the BS), and only stage-0 devices'
+    scores and ages enter hop 1 and the move."""
     cfg = EnvConfig()
     learner = make_learner(algo, cfg, net=NET, seed=3, prior="greedy", score_head=score_head)
     with torch.no_grad():
@@ -124,10 +128,51 @@ def test_fresh_residual_policy_is_exactly_greedy(algo: str, score_head: str) -> 
         ref_env = uavmec.make_env(batch_size=(4,), seed=11)
         ref = ref_env.rollout(cfg.episode_slots, make_heuristic("greedy", cfg),
                               break_when_any_done=False)
-    for key in (("uav", "action"), ("bs", "action"), ("next", "info", "aoi_bs"),
-                ("next", "info", "aoi_uav"), ("next", "info", "uav_pos")):
+        twin = make_heuristic("greedy_obs", cfg)(ours.select(("uav", "observation"),
+                                                              ("bs", "observation")).clone())
+    for key in (("next", "info", "aoi_bs"), ("next", "info", "aoi_uav"),
+                ("next", "info", "delivered")):
         assert torch.equal(ours[key], ref[key]), key
-    assert torch.equal(ours["uav", "prior_action"], ref["uav", "action"])
+    # positions read back from the observation (÷ area, × area): equal to rounding, in m
+    torch.testing.assert_close(ours["next", "info", "uav_pos"], ref["next", "info", "uav_pos"],
+                               rtol=0, atol=1e-3)
+    # backlogs read back from the BS observation (÷ mean size): equal to rounding
+    torch.testing.assert_close(ours["bs", "action"], ref["bs", "action"], rtol=0, atol=1e-5)
+    assert torch.equal(ours["uav", "action"], ours["uav", "prior_action"])
+    assert torch.equal(ours["uav", "prior_action"], twin["uav", "action"])
+    torch.testing.assert_close(ours["uav", "action"][..., :2], ref["uav", "action"][..., :2],
+                               rtol=0, atol=1e-5)  # moves: positions read back from obs
+
+
+@pytest.mark.parametrize("prior", ["greedy", "static"])
+def test_prior_ignores_what_the_agent_does_not_observe(prior: str) -> None:
+    """SPEC §10b: the prior acts on the agent's own observation only. Changing the BS-tier
+    age A^B (which no UAV observes) and every other privileged entry leaves every prior
+    action unchanged; changing UAV 1's observation leaves UAV 0's prior unchanged."""
+    env = with_prior(uavmec.make_env(batch_size=(3,), seed=5), prior)
+    td = env.rollout(12, make_heuristic("random", env.cfg, seed=1), break_when_any_done=False)
+    last = td["next"][:, -1]
+    transform = env.transform
+    base = transform._call(last.clone())
+    moved = last.clone()
+    moved["info", "aoi_bs"] = moved["info", "aoi_bs"] * 7.0 + torch.arange(env.cfg.num_devices)
+    moved["info", "dev_pos"] = moved["info", "dev_pos"].flip(-2)
+    moved["info", "hop2_backlog_bits"] = torch.rand_like(moved["info", "hop2_backlog_bits"])
+    after = transform._call(moved)
+    for key in (("uav", "prior_action"), ("bs", "prior_action")):
+        assert torch.equal(after[key], base[key]), key
+    other = last.clone()
+    obs = other["uav", "observation"].clone()
+    obs[:, 1] = torch.rand_like(obs[:, 1])
+    other["uav", "observation"] = obs
+    after = transform._call(other)
+    assert torch.equal(after["uav", "prior_action"][:, 0], base["uav", "prior_action"][:, 0])
+    assert not torch.equal(after["uav", "prior_action"][:, 1], base["uav", "prior_action"][:, 1])
+    # and the A^B-reading greedy does move with A^B: the test can fail
+    greedy = make_heuristic("greedy", env.cfg)
+    a = greedy(last.clone())["uav", "action"]
+    b = greedy(moved.clone())["uav", "action"]
+    assert not torch.equal(a, b)
 
 
 def test_learn_move_only_moves_and_gradient_reaches_only_move_outputs() -> None:

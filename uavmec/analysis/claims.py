@@ -26,6 +26,13 @@ the crossing K* is where the mean effect changes sign (linear interpolation), it
 interval the K where the pointwise 95 % band contains 0; it agrees when relay-only
 is significantly better at the smallest K and UAV compute at the largest, in
 line with the paper (relay-only better below ≈ 16 devices).
+
+Where the paper gives a number (FRL ≈ 38 % better than MADDPG; UAV compute ≈ 28 %
+better at high load, K ≥ :data:`HIGH_LOAD_K`; the crossing ≈ 16 devices) the row also
+gets a **magnitude verdict**: ``magnitude consistent`` when the number lies inside the
+95 % interval, ``magnitude refuted`` when outside. A row whose learned policy failed
+to learn — mean BS AoI ≥ :data:`FAILED_VS_RANDOM` × ``random``'s on the same settings
+and seeds — is flagged, so that a learner's failure is not read as a model effect.
 """
 
 from __future__ import annotations
@@ -36,7 +43,8 @@ from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
 from uavmec.analysis.results import POLICIES, RunRecord
-from uavmec.analysis.stats import VERDICTS, Effect, compare, sort_key, verdict
+from uavmec.analysis.stats import (MAGNITUDE_VERDICTS, VERDICTS, Effect, compare,
+                                   magnitude_verdict, sort_key, verdict)
 
 __all__ = ["ClaimRow", "model_claims", "learner_claims", "all_claims", "claims_markdown",
            "EPISODE_KEYS", "setting_label", "MODEL_POLICIES"]
@@ -50,6 +58,15 @@ MODEL_POLICIES = ("greedy", "static", "frl", "frl+prior", "maddpg", "maddpg+prio
 SYMBOL = {"num_devices": "K", "hop1_subcarriers": "F", "hop2_subcarriers": "L",
           "num_uavs": "M"}
 METRIC = "aoi_bs"
+HIGH_LOAD_K = 24
+"""Devices from which a setting is "high load" (SPEC §13: fig. 4 reaches K ≥ 24)."""
+PAPER_MAGNITUDE = {"FRL vs MADDPG": 0.38, "UAV compute vs relay-only": 0.28,
+                   "UAV compute vs relay-only: crossing": 16.0}
+"""The paper's numbers: effects 1 − a/b (FRL vs MADDPG, UAV compute at high load) and the
+crossing K."""
+FAILED_VS_RANDOM = 0.9
+"""A learned policy at or above this fraction of random's BS AoI has failed (SPEC §13)."""
+HEURISTIC_POLICIES = frozenset({"greedy", "static", "random", "greedy_obs"})
 CLAIM_TEXT = {
     "UAV compute vs relay-only": "UAV compute ≈ 28 % better at high load, relay-only better "
                                  "below ≈ 16 devices (a verdict at K < 16 is on \"relay-only "
@@ -74,6 +91,9 @@ class ClaimRow:
     verdict: str
     effect_text: str = ""     # the crossing row's K*, else empty (the effect is the number)
     ci_text: str = ""         # the crossing row's interval of K*
+    magnitude: str = "–"      # the paper's number, e.g. "+38 %", "K ≈ 16"; "–" if none
+    magnitude_verdict: str = MAGNITUDE_VERDICTS[2]
+    failed: str = ""          # e.g. "FRL 0.95× random": the learner failed on this row
 
     @property
     def has_verdict(self) -> bool:
@@ -118,18 +138,44 @@ def _sig(env: Mapping[str, Any], drop: str | None) -> str:
 class _Side:
     values: dict[int, list[float]]
     eval_seeds: dict[int, Any]
+    runs: list[tuple[str, str, int, float]]  # (policy, env signature, seed, BS AoI)
 
     def by_seed(self) -> dict[int, float]:
         return {s: math.fsum(v) / len(v) for s, v in self.values.items()}
 
 
 def _side() -> _Side:
-    return _Side({}, {})
+    return _Side({}, {}, [])
 
 
 def _add(side: _Side, rec: RunRecord) -> None:
-    side.values.setdefault(rec.seed, []).append(float(rec.get(METRIC)))
+    value = float(rec.get(METRIC))
+    side.values.setdefault(rec.seed, []).append(value)
     side.eval_seeds[rec.seed] = rec.extra.get("eval_seed")
+    side.runs.append((rec.policy, _sig(_env_of(rec), None), rec.seed, value))
+
+
+def _random_values(records: Sequence[RunRecord]) -> dict[tuple[str, int], float]:
+    """``random``'s BS AoI by (env signature, seed)."""
+    return {(_sig(_env_of(r), None), r.seed): float(r.get(METRIC)) for r in records
+            if r.policy == "random"}
+
+
+def _failed(sides: Sequence[_Side], randoms: Mapping[tuple[str, int], float]) -> str:
+    """``"FRL 0.95× random"`` for each learned policy of ``sides`` whose mean BS AoI is ≥
+    :data:`FAILED_VS_RANDOM` × random's on the same settings and seeds; empty otherwise."""
+    per: dict[str, list[tuple[float, float]]] = {}
+    for side in sides:
+        for policy, sig, seed, value in side.runs:
+            if policy in HEURISTIC_POLICIES or (sig, seed) not in randoms:
+                continue
+            per.setdefault(policy, []).append((value, randoms[sig, seed]))
+    out = []
+    for policy, pairs in per.items():
+        ratio = math.fsum(v for v, _ in pairs) / math.fsum(r for _, r in pairs)
+        if ratio >= FAILED_VS_RANDOM:
+            out.append(f"{policy} {ratio:.2f}× random")
+    return "; ".join(out)
 
 
 def _effect(sa: _Side, sb: _Side, *, pairable: bool) -> Effect:
@@ -177,9 +223,16 @@ def _contrast(records: Sequence[RunRecord], *, key: str, a: Any, b: Any,
 
 # ----------------------------------------------------------------------------- rows
 def _row(kind: str, claim: str, paper: str, policy: str, setting: str, a: str, b: str,
-         sign: int, eff: Effect | None) -> ClaimRow:
+         sign: int, eff: Effect | None, *, magnitude: float | None = None,
+         failed: str = "") -> ClaimRow:
+    """A row; ``magnitude``: the paper's effect 1 − a/b, for the magnitude verdict."""
+    word = MAGNITUDE_VERDICTS[2]
+    if eff is not None and eff.has_ci:
+        word = magnitude_verdict(eff.low, eff.high, magnitude)
+    text = _pct(magnitude) if magnitude is not None else "–"
     return ClaimRow(kind, claim, paper, policy, setting, a, b, sign, eff,
-                    verdict(eff, expected_sign=sign))
+                    verdict(eff, expected_sign=sign), magnitude=text, magnitude_verdict=word,
+                    failed=failed)
 
 
 def _varying(envs: Sequence[Mapping[str, Any]]) -> str:
@@ -198,8 +251,10 @@ def _varying(envs: Sequence[Mapping[str, Any]]) -> str:
 def _contrast_rows(records: Sequence[RunRecord], *, kind: str, claim: str, paper: str,
                    key: str, a: Any, b: Any, a_label: str, b_label: str, sign: int,
                    policies: Sequence[str], pooled: bool = True,
-                   only_default: bool = False) -> list[ClaimRow]:
+                   only_default: bool = False, magnitude: float | None = None
+                   ) -> list[ClaimRow]:
     rows: list[ClaimRow] = []
+    randoms = _random_values(records)
     name = key.split(".", 1)[1] if key.startswith("env.") else None
     pairable = name not in EPISODE_KEYS
     for pol in policies:
@@ -212,10 +267,13 @@ def _contrast_rows(records: Sequence[RunRecord], *, kind: str, claim: str, paper
         label = pol if key != "policy" else "learned"
         for env, sa, sb in shown:
             rows.append(_row(kind, claim, paper, label, setting_label(env), a_label, b_label,
-                             sign, _effect(sa, sb, pairable=pairable)))
+                             sign, _effect(sa, sb, pairable=pairable), magnitude=magnitude,
+                             failed=_failed((sa, sb), randoms)))
         if pooled and pairable and len(matched) > 1:
             rows.append(_row(kind, claim, paper, label, _varying([m[0] for m in matched]),
-                             a_label, b_label, sign, _pooled([(m[1], m[2]) for m in matched])))
+                             a_label, b_label, sign, _pooled([(m[1], m[2]) for m in matched]),
+                             magnitude=magnitude,
+                             failed=_failed([s for m in matched for s in m[1:]], randoms)))
     return rows
 
 
@@ -226,6 +284,7 @@ def _axis_rows(records: Sequence[RunRecord], *, claim: str, paper: str, x: str, 
     name = x.split(".", 1)[1]
     sym = SYMBOL.get(name, name)
     rows: list[ClaimRow] = []
+    randoms = _random_values(records)
     for pol in policies:
         series: dict[str, tuple[dict[str, Any], dict[Any, list[RunRecord]]]] = {}
         for r in records:
@@ -247,12 +306,13 @@ def _axis_rows(records: Sequence[RunRecord], *, claim: str, paper: str, x: str, 
                 _add(sb, r)
             rows.append(_row("model", claim, paper, pol, setting_label(env), f"{sym} = {lo}",
                              f"{sym} = {hi}", 1,
-                             _effect(sa, sb, pairable=name not in EPISODE_KEYS)))
+                             _effect(sa, sb, pairable=name not in EPISODE_KEYS),
+                             failed=_failed((sa, sb), randoms)))
     return rows
 
 
 def _crossing(rows: Sequence[ClaimRow], ks: Sequence[int], policy: str, setting: str,
-              paper: str) -> ClaimRow:
+              paper: str, failed: str = "") -> ClaimRow:
     """UAV compute vs relay-only along K: where the effect changes sign (module docstring)."""
     m = [r.effect.effect for r in rows]
     lo = [r.effect.low for r in rows]
@@ -270,9 +330,11 @@ def _crossing(rows: Sequence[ClaimRow], ks: Sequence[int], policy: str, setting:
         better = "UAV compute" if m[0] > 0 else "relay-only"
         effect_text = f"no crossing in {span} ({better} lower throughout)"
     finite = all(math.isfinite(v) for v in (*lo, *hi))
+    paper_k = PAPER_MAGNITUDE["UAV compute vs relay-only: crossing"]
     if not finite:
         return ClaimRow("model", "UAV compute vs relay-only: crossing", paper, policy, setting,
-                        "UAV compute", "relay-only", 1, None, VERDICTS[3], effect_text, "n/a")
+                        "UAV compute", "relay-only", 1, None, VERDICTS[3], effect_text, "n/a",
+                        magnitude=f"K ≈ {paper_k:.0f}", failed=failed)
     # the K where the band contains 0, by linear interpolation between the measured K
     inside = []
     grid = [ks[0] + (ks[-1] - ks[0]) * i / 400 for i in range(401)]
@@ -290,6 +352,14 @@ def _crossing(rows: Sequence[ClaimRow], ks: Sequence[int], policy: str, setting:
         ci_text = f"[{left}, {right}]"
     else:
         ci_text = f"none in {span}"
+    # the paper's K ≈ 16: inside the interval of K* (open where it reaches the measured ends)
+    if inside:
+        low_k = -math.inf if inside[0] == ks[0] else inside[0]
+        high_k = math.inf if inside[-1] == ks[-1] else inside[-1]
+        magnitude_word = (MAGNITUDE_VERDICTS[0] if low_k <= paper_k <= high_k
+                          else MAGNITUDE_VERDICTS[1])
+    else:  # no K with the effect's band at 0: K* is outside the measured range or absent
+        magnitude_word = MAGNITUDE_VERDICTS[1]
     relay_low = hi[0] < 0        # relay-only significantly better at the smallest K
     compute_high = lo[-1] > 0    # UAV compute significantly better at the largest K
     if relay_low and compute_high:
@@ -299,7 +369,9 @@ def _crossing(rows: Sequence[ClaimRow], ks: Sequence[int], policy: str, setting:
     else:
         word = VERDICTS[2]
     return ClaimRow("model", "UAV compute vs relay-only: crossing", paper, policy, setting,
-                    "UAV compute", "relay-only", 1, None, word, effect_text, ci_text)
+                    "UAV compute", "relay-only", 1, None, word, effect_text, ci_text,
+                    magnitude=f"K ≈ {paper_k:.0f}", magnitude_verdict=magnitude_word,
+                    failed=failed)
 
 
 def _present(records: Sequence[RunRecord], candidates: Sequence[str]) -> list[str]:
@@ -311,6 +383,7 @@ def model_claims(records: Sequence[RunRecord], *,
                  policies: Sequence[str] = MODEL_POLICIES) -> list[ClaimRow]:
     """The model claims (module docstring) over the policies that have records."""
     pols = _present(records, policies)
+    randoms = _random_values(records)
     rows = _contrast_rows(records, kind="model", claim="PD-NOMA vs OFDMA",
                           paper="NOMA better than OFDMA", key="env.noma_users", a=2, b=1,
                           a_label="PD-NOMA", b_label="OFDMA", sign=1, policies=pols)
@@ -318,17 +391,20 @@ def model_claims(records: Sequence[RunRecord], *,
     paper_hi = "UAV compute ≈ 28 % better at high load"
     for pol in pols:
         matched = _contrast(records, key="env.uav_compute", a=True, b=False, policy=pol)
-        per_series: dict[str, list[tuple[int, ClaimRow]]] = {}
+        per_series: dict[str, list[tuple[int, ClaimRow, _Side, _Side]]] = {}
         for env, sa, sb in matched:
             k = int(env["num_devices"])
             sign = -1 if k < 16 else 1
             row = _row("model", "UAV compute vs relay-only", paper_lo if k < 16 else paper_hi,
                        pol, setting_label(env, always=("num_devices",)), "UAV compute",
                        "relay-only", sign,
-                       _effect(sa, sb, pairable=True))
+                       _effect(sa, sb, pairable=True),
+                       magnitude=(PAPER_MAGNITUDE["UAV compute vs relay-only"]
+                                  if k >= HIGH_LOAD_K else None),
+                       failed=_failed((sa, sb), randoms))
             rows.append(row)
             rest = setting_label(env, skip=("num_devices",))
-            per_series.setdefault(rest, []).append((k, row))
+            per_series.setdefault(rest, []).append((k, row, sa, sb))
         for rest, pts in per_series.items():
             pts.sort(key=lambda p: p[0])
             if len(pts) >= 2:
@@ -337,7 +413,8 @@ def model_claims(records: Sequence[RunRecord], *,
                                       if rest != "default scenario" else
                                       f"K ∈ {{{', '.join(str(p[0]) for p in pts)}}}",
                                       "relay-only better at low K, UAV compute at high K; "
-                                      "crossing ≈ 16 devices"))
+                                      "crossing ≈ 16 devices",
+                                      failed=_failed([s for p in pts for s in p[2:]], randoms)))
     rows += _axis_rows(records, claim="AoI vs hop-1 subcarriers F", paper="AoI falls with F",
                        x="env.hop1_subcarriers", low_first=False, policies=pols)
     rows += _axis_rows(records, claim="AoI vs hop-2 subcarriers L", paper="AoI falls with L",
@@ -358,7 +435,8 @@ def learner_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
                  "maddpg+prior": "MADDPG+prior"}
         rows += _contrast_rows(records, kind="learner", claim=f"{label[a]} vs {label[b]}",
                                paper=paper, key="policy", a=a, b=b, a_label=label[a],
-                               b_label=label[b], sign=1, policies=[a], only_default=True)
+                               b_label=label[b], sign=1, policies=[a], only_default=True,
+                               magnitude=PAPER_MAGNITUDE["FRL vs MADDPG"])
     return rows
 
 
@@ -373,19 +451,22 @@ def _pct(v: float) -> str:
 
 def _cells(row: ClaimRow) -> list[str]:
     e = row.effect
+    flag = f" ⚠ learner failed: {row.failed}" if row.failed else ""
     if row.effect_text:  # the crossing row
         return [row.policy, row.setting, f"{row.a} vs {row.b}", "–", "–", "–", row.effect_text,
-                row.ci_text, "–", f"**{row.verdict}**"]
+                row.ci_text, "–", f"**{row.verdict}**{flag}", row.magnitude,
+                row.magnitude_verdict]
     seeds = (f"{e.n} paired" if e.paired else f"{e.n}+ unpaired") if e else "0"
     ci = f"[{100 * e.low:+.1f}, {100 * e.high:+.1f}] %" if e and e.has_ci else "n/a"
     p = (f"{e.p:.3f}" if e.p >= 0.001 else f"{e.p:.1e}") if e and math.isfinite(e.p) else "n/a"
     return [row.policy, row.setting, f"{row.a} vs {row.b}", seeds,
             f"{e.mean_a:.2f}" if e else "–", f"{e.mean_b:.2f}" if e else "–",
-            _pct(e.effect) if e else "–", ci, p, f"**{row.verdict}**"]
+            _pct(e.effect) if e else "–", ci, p, f"**{row.verdict}**{flag}", row.magnitude,
+            row.magnitude_verdict]
 
 
 HEADER = ["policy", "setting", "a vs b", "seeds", "BS AoI a", "BS AoI b", "effect 1 − a/b",
-          "95 % CI", "p", "verdict"]
+          "95 % CI", "p", "verdict", "paper", "magnitude"]
 
 
 def claims_markdown(rows: Sequence[ClaimRow]) -> str:
@@ -409,7 +490,7 @@ def claims_markdown(rows: Sequence[ClaimRow]) -> str:
             paper = CLAIM_TEXT.get(c) or "; ".join(dict.fromkeys(r.paper for r in sub))
             lines += [f"**{c}** — paper: {paper}.", ""]
             lines += ["| " + " | ".join(HEADER) + " |",
-                      "|---|---|---|---:|---:|---:|---:|---|---:|---|"]
+                      "|---|---|---|---:|---:|---:|---:|---|---:|---|---:|---|"]
             lines += ["| " + " | ".join(_cells(r)) + " |" for r in sub]
             lines.append("")
     return "\n".join(lines).rstrip() + "\n"

@@ -37,6 +37,8 @@ __all__ = [
     "compare",
     "verdict",
     "VERDICTS",
+    "MAGNITUDE_VERDICTS",
+    "magnitude_verdict",
     "group_by",
     "get_path",
     "student_t_cdf",
@@ -119,6 +121,9 @@ def mean_ci(values: Iterable[float], *, confidence: float = 0.95) -> MeanCI:
 # ------------------------------------------------------------------------- comparisons
 VERDICTS = ("agrees", "disagrees", "inconclusive", "needs ≥ 2 seeds")
 """The verdicts of :func:`verdict`, in the words the results page prints."""
+MAGNITUDE_VERDICTS = ("magnitude consistent", "magnitude refuted", "–")
+"""The verdicts of :func:`magnitude_verdict`: the paper's number inside the interval, outside
+it, or no verdict (no number in the paper, or no interval)."""
 
 
 @dataclass(frozen=True)
@@ -210,6 +215,15 @@ def verdict(effect: Effect | None, *, expected_sign: int) -> str:
     if effect.low > 0 or effect.high < 0:
         return VERDICTS[0] if (effect.low > 0) == (expected_sign > 0) else VERDICTS[1]
     return VERDICTS[2]
+
+
+def magnitude_verdict(low: float, high: float, magnitude: float | None) -> str:
+    """``magnitude consistent`` when the paper's ``magnitude`` lies in ``[low, high]``,
+    ``magnitude refuted`` when outside; ``–`` without a magnitude or a finite interval (SPEC §13:
+    a claim with a magnitude gets a verdict on it, not only on its direction)."""
+    if magnitude is None or not (math.isfinite(low) and math.isfinite(high)):
+        return MAGNITUDE_VERDICTS[2]
+    return MAGNITUDE_VERDICTS[0] if low <= magnitude <= high else MAGNITUDE_VERDICTS[1]
 
 
 # ---------------------------------------------------------------------------- group by

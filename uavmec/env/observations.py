@@ -124,6 +124,29 @@ def uav_device_features(obs: Tensor, num_devices: int) -> Tensor:
                       *(r.unsqueeze(-1) for r in rest)], dim=-1)
 
 
+def uav_observed_positions(cfg: EnvConfig, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Positions a UAV reads from its own observation, in metres.
+
+    ``obs [*, M, O_U]`` -> ``(own_xy [*, M, 2], device_xy [*, M, K, 2], uav_xy [*, M, M, 2])``:
+    UAV m's own position, the devices (relative position + own position) and every
+    UAV as m observes them. The inverse of those blocks of :func:`uav_observation`.
+    """
+    m, k = cfg.num_uavs, cfg.num_devices
+    own = obs[..., 8 * k:8 * k + 2] * cfg.area_m
+    rel = obs[..., 2 * k:4 * k].unflatten(-1, (k, 2)) * cfg.area_m
+    uavs = obs[..., 8 * k + 4:8 * k + 4 + 2 * m].unflatten(-1, (m, 2)) * cfg.area_m
+    return own, rel + own.unsqueeze(-2), uavs
+
+
+def bs_observed_backlogs(cfg: EnvConfig, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Per-UAV backlogs the BS reads from its observation ``[*, 1, O_B]``: stage-1 and
+    stage-3 cycles / mean C, stage-2 bits / mean D, each ``[*, M]`` (see :func:`backlogs`)."""
+    m, k, l_sub = cfg.num_uavs, cfg.num_devices, cfg.hop2_subcarriers
+    start = k + 2 * m * l_sub
+    flat = obs[..., 0, start:start + 3 * m]
+    return flat[..., :m], flat[..., m:2 * m], flat[..., 2 * m:]
+
+
 def bs_observation(cfg: EnvConfig, s: EnvState, aoi_bs: Tensor,
                    backlog: tuple[Tensor, Tensor, Tensor] | None = None) -> Tensor:
     """``[*B, 1, O_B]`` observation of the BS (layout in the module docstring).

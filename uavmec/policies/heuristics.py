@@ -3,9 +3,13 @@
 * :class:`RandomPolicy`: uniform actions in [−1, 1].
 * :class:`GreedyPolicy`: max-age-first at both hops.
 * :class:`StaticPolicy`: UAVs hover at k-means centres of the devices, scores as greedy.
+* :class:`ObservedGreedyPolicy` (``greedy_obs``): greedy's observation-only twin, each
+  agent acting on its own observation (the UAV-tier age A^U where greedy reads A^B).
 
-They read the environment's ``("info", ...)`` entries (device positions, stages,
-BS-tier AoI, backlogs), i.e. they are privileged baselines, not learned agents.
+The first three read the environment's ``("info", ...)`` entries (device positions,
+stages, BS-tier AoI, backlogs), i.e. they are privileged baselines, not learned agents;
+``greedy_obs`` is decentralised, like the learned actors, and is the greedy prior
+(SPEC §10b: a prior never reads what its agent does not observe).
 """
 
 from __future__ import annotations
@@ -16,6 +20,8 @@ from tensordict.nn import TensorDictModuleBase
 from torch import Tensor
 
 from uavmec.env.config import EnvConfig
+from uavmec.env.observations import (bs_observed_backlogs, uav_device_features,
+                                     uav_observed_positions)
 from uavmec.physics import horizontal_distance, nearest_uav
 
 UAV_ACTION = ("uav", "action")
@@ -157,7 +163,70 @@ class RandomPolicy(_Heuristic):
         return td
 
 
-HEURISTICS = {"random": RandomPolicy, "greedy": GreedyPolicy, "static": StaticPolicy}
+class ObservedGreedyPolicy(_Heuristic):
+    """Greedy's observation-only twin: every agent reads its own observation only.
+
+    UAV m finds, from its observation, the stage-0 devices whose nearest UAV it is
+    (device and UAV positions), flies toward the one with the largest UAV-tier age
+    A^U (ties: lower index; hovers if none) and scores devices by A^U; full power,
+    equal weights, full CPU. The BS scores UAV m's subcarriers by its observed
+    stage-2 backlog and weights its CPU by the stage-3 backlog, as greedy does (the
+    BS observes those). Where greedy reads A^B, which no UAV observes, this reads
+    A^U ≤ A^B.
+    """
+
+    in_keys: list = [("uav", "observation"), ("bs", "observation")]
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        c = self.cfg
+        uav_obs, bs_obs = td.get(("uav", "observation")), td.get(("bs", "observation"))
+        feats = uav_device_features(uav_obs, c.num_devices)           # [*B, M, K, 8]
+        aoi, stage0 = feats[..., 0], feats[..., 4] > 0.5               # [*B, M, K]
+        own, dev_xy, uav_xy = uav_observed_positions(c, uav_obs)
+        near = horizontal_distance(uav_xy, dev_xy).argmin(dim=-2)      # [*B, M, K]
+        me = torch.arange(c.num_uavs, device=near.device).unsqueeze(-1)
+        mine = (near == me) & stage0
+        age = torch.where(mine, aoi, torch.full_like(aoi, -1.0))
+        best = age.argmax(dim=-1)                                      # first maximum
+        target = torch.gather(dev_xy, -2, best[..., None, None].expand(*best.shape, 1, 2)
+                              ).squeeze(-2)
+        move = self._toward(own, target, mine.any(-1), c.max_step_m)
+        batch = aoi.shape[:-2]
+        ones = torch.ones(*batch, c.num_uavs, 1, dtype=aoi.dtype, device=aoi.device)
+        uav = torch.cat([move, priority_to_action(aoi), ones,
+                         ones.expand(*batch, c.num_uavs, c.hop2_subcarriers), ones], dim=-1)
+        _, hop2, stage3 = bs_observed_backlogs(c, bs_obs)
+        sub = hop2.unsqueeze(-1).expand(*batch, c.num_uavs, c.hop2_subcarriers)
+        sub = priority_to_action(sub, dim=(-2, -1)).flatten(-2)
+        bs = torch.cat([sub, priority_to_action(stage3)], dim=-1).unsqueeze(-2)
+        td.set(UAV_ACTION, uav)
+        td.set(BS_ACTION, bs)
+        return td
+
+
+class ObservedStaticPolicy(ObservedGreedyPolicy):
+    """Static's observation-only twin (the ``static`` prior): UAV m runs k-means on the
+    device positions it observes, assigns the UAVs it observes to the centres, and flies
+    to its own; scores and the BS as :class:`ObservedGreedyPolicy`."""
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        c = self.cfg
+        super().forward(td)                                             # scores, BS parts
+        own, dev_xy, uav_xy = uav_observed_positions(c, td.get(("uav", "observation")))
+        centres = kmeans_centres(dev_xy, c.num_uavs)                    # [*B, M, M, 2]
+        which = assign_centres(uav_xy, centres)                         # [*B, M(observer), M]
+        mine = which.diagonal(dim1=-2, dim2=-1)                         # [*B, M]
+        target = torch.gather(centres, -2, mine[..., None, None].expand(*mine.shape, 1, 2)
+                              ).squeeze(-2)
+        active = torch.ones(mine.shape, dtype=torch.bool, device=mine.device)
+        uav = td.get(UAV_ACTION).clone()
+        uav[..., :2] = self._toward(own, target, active, c.max_step_m)
+        td.set(UAV_ACTION, uav)
+        return td
+
+
+HEURISTICS = {"random": RandomPolicy, "greedy": GreedyPolicy, "static": StaticPolicy,
+              "greedy_obs": ObservedGreedyPolicy}
 
 
 def make_heuristic(name: str, cfg: EnvConfig, *, seed: int = 0) -> _Heuristic:

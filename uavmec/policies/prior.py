@@ -19,10 +19,11 @@ from torchrl.envs import EnvBase, TransformedEnv
 from torchrl.envs.transforms import Transform
 
 from uavmec.env.config import EnvConfig
-from uavmec.policies.heuristics import GreedyPolicy, StaticPolicy
+from uavmec.policies.heuristics import ObservedGreedyPolicy, ObservedStaticPolicy
 
-PRIORS: dict[str, type] = {"greedy": GreedyPolicy, "static": StaticPolicy}
-"""Heuristics that can serve as a prior, by ``algo.prior`` name (``none`` = no prior)."""
+PRIORS: dict[str, type] = {"greedy": ObservedGreedyPolicy, "static": ObservedStaticPolicy}
+"""The prior of each ``learning.prior`` name (``none`` = no prior): the heuristic's
+observation-only twin, never the privileged heuristic itself."""
 
 UAV_PRIOR = ("uav", "prior_action")
 BS_PRIOR = ("bs", "prior_action")
