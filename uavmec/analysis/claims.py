@@ -60,7 +60,7 @@ SYMBOL = {"num_devices": "K", "hop1_subcarriers": "F", "hop2_subcarriers": "L",
 METRIC = "aoi_bs"
 HIGH_LOAD_K = 24
 """Devices from which a setting is "high load" (SPEC §13: fig. 4 reaches K ≥ 24)."""
-PAPER_MAGNITUDE = {"FRL vs MADDPG": 0.38, "UAV compute vs relay-only": 0.28,
+PAPER_MAGNITUDE = {"FRL vs MADDPG": 0.38,  # every learner row (each track, with the prior) "UAV compute vs relay-only": 0.28,
                    "UAV compute vs relay-only: crossing": 16.0}
 """The paper's numbers: effects 1 − a/b (FRL vs MADDPG, UAV compute at high load) and the
 crossing K."""
@@ -428,14 +428,21 @@ def learner_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
     """FRL vs MADDPG from scratch and on the greedy prior: the default scenario (every
     matched setting where the default was not run) and the pool of every matched setting."""
     rows = []
-    for a, b, paper in (("frl", "maddpg", "FRL ≈ 38 % better than MADDPG"),
-                        ("frl+prior", "maddpg+prior",
-                         "FRL ≈ 38 % better than MADDPG (both on the greedy prior)")):
-        label = {"frl": "FRL", "maddpg": "MADDPG", "frl+prior": "FRL+prior",
-                 "maddpg+prior": "MADDPG+prior"}
-        rows += _contrast_rows(records, kind="learner", claim=f"{label[a]} vs {label[b]}",
-                               paper=paper, key="policy", a=a, b=b, a_label=label[a],
-                               b_label=label[b], sign=1, policies=[a], only_default=True,
+    pairs = [("frl", "maddpg", "FRL ≈ 38 % better than MADDPG"),
+             ("frl+prior", "maddpg+prior",
+              "FRL ≈ 38 % better than MADDPG (both on the greedy prior)")]
+    tracks = sorted({p.split("[", 1)[1] for p in {r.policy for r in records} if "[" in p})
+    for t in tracks:  # another learning track than the profile's (policy labels ``frl[paper]``)
+        pairs += [(f"{a}[{t}]", f"{b}[{t}]", f"{paper} (learning={t})") for a, b, paper in pairs[:2]]
+    label = {"frl": "FRL", "maddpg": "MADDPG", "frl+prior": "FRL+prior",
+             "maddpg+prior": "MADDPG+prior"}
+    for a, b, paper in pairs:
+        def name(p: str) -> str:
+            base, _, track = p.partition("[")
+            return label[base] + (f" [{track}" if track else "")
+        rows += _contrast_rows(records, kind="learner", claim=f"{name(a)} vs {name(b)}",
+                               paper=paper, key="policy", a=a, b=b, a_label=name(a),
+                               b_label=name(b), sign=1, policies=[a], only_default=True,
                                magnitude=PAPER_MAGNITUDE["FRL vs MADDPG"])
     return rows
 

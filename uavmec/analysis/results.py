@@ -201,16 +201,37 @@ class RunRecord:
         return cls(**dict(d))
 
 
+PROFILE_TRACK = {"smoke": "paper", "quick": "cpu", "paper": "paper"}
+"""The learning track each profile runs by default (``conf/profile/*.yaml``'s defaults)."""
+
+
+def policy_label(algo: str, *, prior: Any = None, learning: Any = None,
+                 profile: Any = None) -> str:
+    """The policy name of a run: ``algo``, ``+prior`` for a residual on the greedy prior,
+    ``[track]`` where a learned run's learning track (``learning`` without ``_prior``)
+    is not its ``profile``'s default (:data:`PROFILE_TRACK`). Heuristics: ``algo``."""
+    if not is_learned(algo):
+        return algo
+    name = algo
+    if prior not in (None, "none"):
+        name = f"{algo}+prior" if prior == "greedy" else f"{algo}+{prior}-prior"
+    if isinstance(learning, str):
+        track = learning[:-len("_prior")] if learning.endswith("_prior") else learning
+        default = PROFILE_TRACK.get(profile)
+        if default is not None and track != default:
+            name = f"{name}[{track}]"
+    return name
+
+
 def policy_of(record: RunRecord) -> str:
     """``algo``, with ``+prior`` for a learner trained as a residual on the greedy prior
     (the ``prior`` its record states: ``extra.options``, else ``extra.algo_config``; SPEC
-    §10b), e.g. ``frl+prior``. Heuristics are their own name."""
-    if not is_learned(record.algo):
-        return record.algo
+    §10b), e.g. ``frl+prior``, and with ``[track]`` where it ran another learning track
+    than its profile's default (:data:`PROFILE_TRACK`), e.g. ``frl[paper]`` for
+    ``learning=paper`` at ``profile=quick``. Heuristics are their own name."""
     prior = (record.extra.get("options") or record.extra.get("algo_config") or {}).get("prior")
-    if prior in (None, "none"):
-        return record.algo
-    return f"{record.algo}+prior" if prior == "greedy" else f"{record.algo}+{prior}-prior"
+    return policy_label(record.algo, prior=prior, learning=record.extra.get("learning"),
+                        profile=record.extra.get("profile"))
 
 
 def make_record(*, algo: str, seed: int, cfg: EnvConfig, aoi_uav: float, aoi_bs: float,

@@ -69,6 +69,7 @@ POLICY_STYLE: dict[str, dict[str, Any]] = {
     "maddpg+prior": {"color": "#e377c2", "marker": "P", "label": "MADDPG + greedy prior"},
     "greedy": {"color": "#2ca02c", "marker": "^", "label": "greedy"},
     "static": {"color": "#9467bd", "marker": "v", "label": "static"},
+    "greedy_obs": {"color": "#bcbd22", "marker": "<", "label": "greedy (observation-only)"},
     "random": {"color": "#7f7f7f", "marker": "x", "label": "random"},
 }
 """The one colour and marker of each policy (:func:`~uavmec.analysis.results.policy_of`),
@@ -86,7 +87,14 @@ _DEFAULT_ENV = EnvConfig().to_dict()
 
 
 def style_of(policy: str) -> dict[str, Any]:
-    """Colour, marker and label of ``policy`` (a grey fallback for an unknown name)."""
+    """Colour, marker and label of ``policy`` (a grey fallback for an unknown name); a
+    policy on another learning track (``frl[paper]``) has its policy's colour and marker
+    (and a dashed line, :func:`_draw_policy`)."""
+    if policy not in POLICY_STYLE and "[" in policy:
+        base, _, track = policy.partition("[")
+        if base in POLICY_STYLE:
+            st = dict(POLICY_STYLE[base])
+            return {**st, "label": f"{st['label']} (learning={track.rstrip(']')})"}
     return POLICY_STYLE.get(policy, {"color": "0.4", "marker": ".", "label": policy})
 
 
@@ -141,6 +149,8 @@ def _draw(ax, curve: Curve, *, color: Any, linestyle: Any = "-", marker: Any = N
 def _draw_policy(ax, curve: Curve, policy: str, *, linestyle: Any = "-",
                  label: str | None = None) -> None:
     st = style_of(policy)
+    if "[" in policy and linestyle == "-":
+        linestyle = "--"  # another learning track than the profile's
     _draw(ax, curve, color=st["color"], marker=st["marker"], linestyle=linestyle,
           label=label or st["label"], linewidth=1.8 if policy in LEARNED else 1.2)
 

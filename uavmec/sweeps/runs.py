@@ -49,12 +49,13 @@ from typing import Any, Iterator, Mapping, Sequence
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
-from uavmec.analysis.results import RunRecord, make_record
+from uavmec.analysis.results import RunRecord, make_record, policy_label
 from uavmec.errors import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
 from uavmec.sweeps.keys import heuristic_payload, learned_payload, stable_section
 from uavmec.training import config as _schemas  # noqa: F401 (registers the config schemas)
 from uavmec.io import atomic_write_json, atomic_write_text, canonical
+from uavmec.policies.heuristics import HEURISTICS
 from uavmec.provenance import code_version, provenance
 
 __all__ = [
@@ -68,7 +69,7 @@ ROOT = Path(__file__).resolve().parents[2]
 """The repository root (the folder that holds ``conf/``)."""
 CONF_DIR = ROOT / "conf"
 LEARNED_ALGOS = ("frl", "maddpg")
-HEURISTIC_ALGOS = ("random", "greedy", "static")
+HEURISTIC_ALGOS = tuple(HEURISTICS)  # random, greedy, static, greedy_obs
 KEY_VERSION = 2
 """Of learned runs' keys: 2 hashes the resolved options (:mod:`uavmec.sweeps.keys`, where
 version 1's records are migrated); heuristic runs keep version 1's payload. Bumped when a
@@ -115,14 +116,11 @@ class RunSpec:
 
     @property
     def policy(self) -> str:
-        """``algo``, or ``<algo>+prior`` for a residual on the greedy prior (as
+        """``algo``, ``<algo>+prior`` for a residual on the greedy prior, ``[track]`` on
+        another learning track than the profile's (as
         :func:`~uavmec.analysis.results.policy_of` names its record)."""
-        if not self.learned:
-            return self.algo
-        prior = self.algo_config.get("prior")
-        if prior in (None, "none"):
-            return self.algo
-        return f"{self.algo}+prior" if prior == "greedy" else f"{self.algo}+{prior}-prior"
+        return policy_label(self.algo, prior=self.algo_config.get("prior"),
+                            learning=self.learning, profile=self.profile.get("name"))
 
     @property
     def eval_episodes(self) -> int:
