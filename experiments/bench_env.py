@@ -7,7 +7,7 @@ are its own):
 * ``compile_slot``: ``make_env(batch_size=(B,), compile_slot=True)``, the fast mode (the
   C++ CPU kernel, :mod:`uavmec.env.cpu_kernel`);
 * ``facade`` / ``facade_compiled``: one env behind the Gymnasium facade
-  (``uavmec.gym_env.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``;
+  (``uavmec.env.gym.TwoHopAoIGymEnv``, numpy in and out), eager / ``compile_slot``;
 * ``interleaved``: eager and ``compile_slot`` at B=4096 in one process, timed windows
   alternated, so that their ratio does not depend on the load drifting between runs;
 * ``draws``: at each B the fast mode with each of :data:`DRAWS` (the benchmark's actions
@@ -234,7 +234,7 @@ def measure_ratio(batch: int, *, device: str, seconds: float, repeats: int,
 def measure_facade(*, mode: str, device: str, seconds: float, repeats: int) -> dict:
     import numpy as np
 
-    from uavmec.gym_env import TwoHopAoIGymEnv
+    from uavmec.env.gym import TwoHopAoIGymEnv
 
     env = TwoHopAoIGymEnv(device=device, compile_slot=(mode == "facade_compiled"))
     rng = np.random.default_rng(0)

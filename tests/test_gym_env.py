@@ -1,4 +1,5 @@
-"""The Gymnasium facade (``uavmec.gym_env``): API conformance, spaces, seeding, info, registration."""
+"""The Gymnasium facade (``uavmec.env.gym``, also ``uavmec.gym_env``): API conformance, spaces,
+seeding, info, registration."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from gymnasium.utils.env_checker import check_env
 
 from uavmec import make_env
 from uavmec.env.config import ConfigError, EnvConfig
-from uavmec.gym_env import ENV_ID, TwoHopAoIGymEnv, observation_bounds
+from uavmec.env.gym import ENV_ID, TwoHopAoIGymEnv, observation_bounds
 from uavmec.policies import make_heuristic
 
 SMALL = {"num_devices": 4, "num_uavs": 2, "episode_slots": 12}
@@ -32,6 +33,9 @@ def test_importing_uavmec_registers_nothing_and_module_id_form_works() -> None:
         f"env = gym.make('uavmec.gym_env:{ENV_ID}', num_devices=3, num_uavs=2)\n"
         "obs, _ = env.reset(seed=0)\n"
         "assert obs['uav'].shape == (2, env.unwrapped.cfg.uav_obs_dim)\n"
+        "import uavmec.env.gym as new, uavmec.gym_env as old\n"
+        "assert type(env.unwrapped) is new.TwoHopAoIGymEnv is old.TwoHopAoIGymEnv\n"
+        "assert old.INFO_KEYS is new.INFO_KEYS and old.observation_bounds is new.observation_bounds\n"
         "print('ok')\n"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

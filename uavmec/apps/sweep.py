@@ -20,7 +20,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from uavmec.cli import UsageError, print_last_line
+from uavmec.cli import CONF_DIR, UsageError, print_last_line
 from uavmec.env.config import ConfigError
 from uavmec.sweeps.runs import run_job
 
@@ -32,7 +32,7 @@ def _overrides() -> list[str]:
         return []
 
 
-@hydra.main(config_path="../conf", config_name="sweep", version_base="1.3")
+@hydra.main(config_path=CONF_DIR, config_name="sweep", version_base="1.3")
 def main(cfg: DictConfig) -> dict:
     try:
         summary = run_job(cfg, overrides=_overrides())

@@ -31,11 +31,11 @@ Importing this module registers ``uavmec/TwoHopAoI-v0`` with Gymnasium
 (importing :mod:`uavmec` itself registers nothing)::
 
     import gymnasium as gym
-    import uavmec.gym_env  # noqa: F401  (registers the id)
+    import uavmec.env.gym  # noqa: F401  (registers the id; so does its first name uavmec.gym_env)
     env = gym.make("uavmec/TwoHopAoI-v0", num_devices=9)
 
     # or without the explicit import, Gymnasium's "module:id" form:
-    env = gym.make("uavmec.gym_env:uavmec/TwoHopAoI-v0", num_devices=9)
+    env = gym.make("uavmec.env.gym:uavmec/TwoHopAoI-v0", num_devices=9)
 
 Gymnasium 1.x (1.4 here) has no plugin loader: the ``gymnasium.envs`` entry-point
 mechanism of 0.x was removed for 1.0, so a ``[project.entry-points."gymnasium.envs"]``
@@ -148,7 +148,7 @@ def observation_bounds(cfg: EnvConfig) -> dict[str, tuple[np.ndarray, np.ndarray
         lo = np.concatenate([np.full(n, a) for n, a, _ in segments])
         hi = np.concatenate([np.full(n, b) for n, _, b in segments])
         if lo.shape != (dim,):
-            raise RuntimeError(f"the {name} layout mirrored in uavmec.gym_env has {lo.shape[0]} "
+            raise RuntimeError(f"the {name} layout mirrored in uavmec.env.gym has {lo.shape[0]} "
                                f"entries but the env has {dim}; update observation_bounds() to "
                                f"match uavmec.env.observations")
         lo = lo - BOUND_SLACK * np.maximum(1.0, np.abs(lo))
@@ -366,7 +366,7 @@ def _np(x: torch.Tensor) -> np.ndarray:
 def register() -> None:
     """Register :data:`ENV_ID` with Gymnasium (idempotent; done when this module is imported)."""
     if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="uavmec.gym_env:TwoHopAoIGymEnv",
+        gym.register(id=ENV_ID, entry_point="uavmec.env.gym:TwoHopAoIGymEnv",
                      nondeterministic=False, order_enforce=True)
 
 

@@ -14,11 +14,14 @@ refused by Hydra, naming the key):
 Every key has one value in one place, the YAML; :func:`options_of` merges ``algo`` and
 ``learning`` into the options a run ran with (what records and ``metrics.json`` state).
 Adding an algorithm: a dataclass, a YAML and one :func:`register_algorithm` call
-(``docs/guides/add-an-algorithm.md``).
+(``docs/guides/add-an-algorithm.md``); an algorithm that reads learning options of its own
+(FRL: ``use_local_critics``, ``federation_init``) declares them there (``learning_keys``),
+and the runs of the other algorithms do not state them.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 from dataclasses import dataclass
@@ -103,6 +106,9 @@ class AlgorithmEntry:
     config: type | None
     yaml: Path
     build: Any = None
+    learning_keys: tuple[str, ...] = ()
+    """Learning options only this algorithm reads (of :data:`LEARNING_KEYS`): the options of
+    every other algorithm's runs leave them out (:func:`options_of`)."""
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {}
@@ -111,26 +117,37 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {}
 LEARNING_KEYS = tuple(f.name for f in dataclasses.fields(LearningConfig) if f.name != "name")
 """The learning options (keys of ``conf/learning/*.yaml`` but ``name``)."""
 FRL_LEARNING_KEYS = ("use_local_critics", "federation_init")
-"""Learning options of FRL's structure: not options of the other algorithms."""
+"""Learning options of FRL's structure: FRL's ``learning_keys`` (not options of the others)."""
 ENV_SIDE_KEYS = ("uav_reward", "shaping", "shaping_scale")
 """Learning options that act on the training env, not on the learner."""
 
 
 def register_algorithm(name: str, config: type | None = None, *, build: Any = None,
-                       yaml: str | Path | None = None) -> None:
+                       yaml: str | Path | None = None,
+                       learning_keys: tuple[str, ...] | None = None) -> None:
     """Add (or update) learned algorithm ``name`` in the registry.
 
     ``config``: the dataclass of its own options' types, stored as Hydra's
     ``algo/<name>_schema`` (a YAML may name it in its defaults list); ``yaml``: the file of
     their values (default ``conf/algo/<name>.yaml``), which also gives ``make_learner`` its
     defaults; ``build(env_cfg, net, hp, common) -> (loss, federation or None)``: its loss
-    (``docs/guides/add-an-algorithm.md``). Keywords left out keep what was registered."""
+    (``docs/guides/add-an-algorithm.md``); ``learning_keys``: the learning options (of
+    :data:`LEARNING_KEYS`) only this algorithm reads, left out of the other algorithms' runs
+    (:func:`options_of`; default none). Keywords left out keep what was registered."""
     old = ALGORITHMS.get(name)
+    if learning_keys is not None:
+        learning_keys = tuple(str(k) for k in learning_keys)
+        unknown = [k for k in learning_keys if k not in LEARNING_KEYS]
+        if unknown:
+            raise ValueError(f"`learning_keys` of {name!r}: {unknown[0]!r} is not a learning "
+                             f"option; valid: {', '.join(LEARNING_KEYS)}")
     entry = AlgorithmEntry(
         config=config if config is not None else (old.config if old else None),
         yaml=Path(yaml) if yaml is not None else (old.yaml if old else
                                                   CONF_DIR / "algo" / f"{name}.yaml"),
-        build=build if build is not None else (old.build if old else None))
+        build=build if build is not None else (old.build if old else None),
+        learning_keys=learning_keys if learning_keys is not None else (
+            old.learning_keys if old else ()))
     ALGORITHMS[name] = entry
     if config is not None:
         ConfigStore.instance().store(group="algo", name=f"{name}_schema", node=config)
@@ -172,7 +189,9 @@ def is_learned(name: str) -> bool:
 ConfigStore.instance().store(group="learning", name="schema", node=LearningConfig,
                              package="learning")
 register_algorithm("maddpg", MADDPGConfig)
-register_algorithm("frl", FRLConfig)
+# FRL's learning keys are declared here as well as with its builder (learner module): options_of
+# must leave them out of MADDPG's options also where that module is not imported (run keys)
+register_algorithm("frl", FRLConfig, learning_keys=FRL_LEARNING_KEYS)
 
 
 @functools.cache
@@ -188,12 +207,17 @@ def _yaml(group: str, name: str) -> dict[str, Any]:
     return out
 
 
+@functools.cache
+def _parsed_yaml(path: Path) -> dict[str, Any]:
+    """The YAML file at ``path`` (absolute), parsed once per path: callers copy it."""
+    return OmegaConf.to_container(OmegaConf.load(path))
+
+
 def yaml_values(group: str, name: str) -> dict[str, Any]:
     """The values of ``conf/<group>/<name>.yaml`` (what Hydra composes for ``<group>=<name>``;
     for ``algo``, the registered algorithm's YAML), a copy."""
     if group == "algo" and name in ALGORITHMS:
-        path = ALGORITHMS[name].yaml
-        node = OmegaConf.to_container(OmegaConf.load(path))
+        node = copy.deepcopy(_parsed_yaml(Path(ALGORITHMS[name].yaml).resolve()))
         node.pop("defaults", None)
         return node
     return dict(_yaml(group, name))
@@ -201,11 +225,16 @@ def yaml_values(group: str, name: str) -> dict[str, Any]:
 
 def options_of(algo: Mapping[str, Any], learning: Mapping[str, Any]) -> dict[str, Any]:
     """The options a learned run is built from: ``algo``'s own and ``learning``'s, merged
-    (``learning``'s ``name`` dropped; FRL's structure keys only for FRL)."""
+    (``learning``'s ``name`` dropped, and the ``learning_keys`` another registered algorithm
+    declares, such as FRL's structure keys, unless this algorithm declares them too)."""
     name = str(algo.get("name"))
+    entry = ALGORITHMS.get(name)
+    own = set(entry.learning_keys) if entry is not None else set()
+    others = {key for other, e in ALGORITHMS.items() if other != name
+              for key in e.learning_keys} - own
     out = dict(algo)
     for key, value in learning.items():
-        if key == "name" or (key in FRL_LEARNING_KEYS and name != "frl"):
+        if key == "name" or key in others:
             continue
         if key in out:
             raise ValueError(f"`{key}` is set by both `algo` and `learning`")

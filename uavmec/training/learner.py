@@ -433,10 +433,11 @@ def build_frl(env_cfg: EnvConfig, net: NetworkConfig, hp: Mapping[str, Any],
 
 
 def _register_builtins() -> None:
-    from uavmec.training.config import FRLConfig, MADDPGConfig, register_algorithm
+    from uavmec.training.config import (FRL_LEARNING_KEYS, FRLConfig, MADDPGConfig,
+                                        register_algorithm)
 
     register_algorithm("maddpg", MADDPGConfig, build=build_maddpg)
-    register_algorithm("frl", FRLConfig, build=build_frl)
+    register_algorithm("frl", FRLConfig, build=build_frl, learning_keys=FRL_LEARNING_KEYS)
 
 
 _register_builtins()

@@ -1,0 +1,1 @@
+"""The command-line apps: ``python -m uavmec.train``, ``uavmec.evaluate`` and ``uavmec.sweep`` (Hydra mains)."""
