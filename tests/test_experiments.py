@@ -35,7 +35,7 @@ EXPECTED = {
                          set(itertools.product(ALL5, (9, 15, 18), (True, False), SEEDS))),
     "fig4b_high_load": (("num_devices", "uav_compute"),
                         set(itertools.product(("random", "greedy", "static"),
-                                              (9, 12, 15, 18, 21, 24, 27, 30), (True, False),
+                                              (9, 15, 18, 24, 30), (True, False),
                                               SEEDS))),
     "fig5_noma_vs_ofdma": (("hop2_subcarriers", "noma_users"),
                            set(itertools.product(("frl", "random", "greedy", "static"), (1, 2, 3),
@@ -127,9 +127,9 @@ def test_identical_runs_share_a_key(plan):
     policies = [j.spec.policy for j in unique.values() if j.spec.learned]
     assert key("fig4b_high_load", "greedy", 2, num_devices=18, uav_compute=False) == key(
         "fig4_uav_compute", "greedy", 2, num_devices=18, uav_compute=False)
-    # fig. 4b adds 5 K × 2 modes × 3 fixed policies × 3 seeds to fig. 4's heuristic runs;
-    # fig. 9 4 learned × 5 fresh seeds and 3 heuristics × 5 seeds
-    assert len(unique) == 219 + 90 + 35 and len(policies) == 93 + 20
+    # fig. 4b adds K = 24, 30 × 2 modes × 3 fixed policies × 3 seeds to fig. 4's heuristic
+    # runs; fig. 9 4 learned × 5 fresh seeds and 3 heuristics × 5 seeds
+    assert len(unique) == 219 + 36 + 35 and len(policies) == 93 + 20
     assert {p: policies.count(p) for p in set(policies)} == {
         "frl": 47, "maddpg": 38, "frl+prior": 9, "maddpg+prior": 9, "frl[paper]": 5,
         "maddpg[paper]": 5}
@@ -374,7 +374,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
                  "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
                  "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "344 unique runs (113 trained" in text
+    assert "290 unique runs (113 trained" in text
     # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
     # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
     # subcarriers lower, more devices higher) except "relay-only better below 16"
