@@ -52,11 +52,12 @@ def check_claim_rows(page: str) -> list[list[str]]:
     rows = claim_rows(page)
     assert rows, "no claim rows"
     for cells in rows:
-        assert len(cells) == 12, cells
+        assert len(cells) in (10, 12), cells  # 12: the paper gives a number for this claim
         effect, ci = cells[6], cells[7]
         word = cells[9].split(" ⚠ ")[0].strip("*")
-        assert cells[11] in MAGNITUDE_VERDICTS, cells
-        assert (cells[10] == "–") == (cells[11] == "–"), cells
+        if len(cells) == 12:
+            assert cells[11] in MAGNITUDE_VERDICTS, cells
+            assert (cells[10] == "–") == (cells[11] == "–"), cells
         if effect.startswith(("K*", "no crossing")):  # the crossing row: K* and its interval
             assert ci.startswith("[") or ci.startswith("none in"), cells
         else:

@@ -60,7 +60,8 @@ SYMBOL = {"num_devices": "K", "hop1_subcarriers": "F", "hop2_subcarriers": "L",
 METRIC = "aoi_bs"
 HIGH_LOAD_K = 24
 """Devices from which a setting is "high load" (SPEC §13: fig. 4 reaches K ≥ 24)."""
-PAPER_MAGNITUDE = {"FRL vs MADDPG": 0.38,  # every learner row (each track, with the prior) "UAV compute vs relay-only": 0.28,
+PAPER_MAGNITUDE = {"FRL vs MADDPG": 0.38,  # every learner row (each track, with the prior)
+                   "UAV compute vs relay-only": 0.28,
                    "UAV compute vs relay-only: crossing": 16.0}
 """The paper's numbers: effects 1 − a/b (FRL vs MADDPG, UAV compute at high load) and the
 crossing K."""
@@ -496,8 +497,11 @@ def claims_markdown(rows: Sequence[ClaimRow]) -> str:
             sub = [r for r in mine if r.claim == c]
             paper = CLAIM_TEXT.get(c) or "; ".join(dict.fromkeys(r.paper for r in sub))
             lines += [f"**{c}** — paper: {paper}.", ""]
-            lines += ["| " + " | ".join(HEADER) + " |",
-                      "|---|---|---|---:|---:|---:|---:|---|---:|---|---:|---|"]
-            lines += ["| " + " | ".join(_cells(r)) + " |" for r in sub]
+            # the paper / magnitude columns only where the paper gives a number
+            width = len(HEADER) if any(r.magnitude != "–" for r in sub) else len(HEADER) - 2
+            align = "|---|---|---|---:|---:|---:|---:|---|---:|---|---:|---|"
+            lines += ["| " + " | ".join(HEADER[:width]) + " |",
+                      "|" + "|".join(align.strip("|").split("|")[:width]) + "|"]
+            lines += ["| " + " | ".join(_cells(r)[:width]) + " |" for r in sub]
             lines.append("")
     return "\n".join(lines).rstrip() + "\n"

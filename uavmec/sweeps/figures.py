@@ -60,6 +60,8 @@ class FigureSpec:
     draw: Callable[[Sequence[RunRecord], Path], Paths]
     table_by: tuple[str, ...] = ("algo",)
     kwargs: Mapping[str, Any] = field(default_factory=dict)
+    table_note: str = ""
+    """Instead of a table: where the page shows this figure's numbers."""
 
 
 FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
@@ -80,20 +82,15 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                "Fig. 4b: AoI vs K up to high load with UAV compute and relay-only, fixed policies",
                lambda r, p: _plot().fig4_uav_compute(r, p, algos=("greedy", "static"),
                                                      references=("random",)),
-               ("policy", "env.uav_compute", "env.num_devices")),
+               ("policy", "env.uav_compute", "env.num_devices"),
+               table_note="Its numbers are fig. 4's table (K ≤ 18) and the claim rows "
+                          "\"UAV compute vs relay-only\" at K = 24 and 30 (greedy, static)."),
     FigureSpec("fig5_noma_vs_ofdma", "Fig. 5: AoI vs L, PD-NOMA vs OFDMA",
                lambda r, p: _plot().fig5_aoi_vs_hop2(r, p, algo="frl", references=REFS),
                ("policy", "env.noma_users", "env.hop2_subcarriers")),
     FigureSpec("fig6_frl_vs_maddpg_l", "Fig. 6: BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA",
                lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
                ("policy", "env.noma_users", "env.hop2_subcarriers")),
-    FigureSpec("fig9_frl_vs_maddpg",
-               "Fig. 9: the paper's question on fresh seeds (100–104): FRL vs MADDPG, return per "
-               "training episode, under learning=cpu (solid) and learning=paper (dashed)",
-               lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg", "frl[paper]",
-                                                              "maddpg[paper]"),
-                                                 references=(*REFS, "greedy_obs")),
-               ("policy",)),
     FigureSpec("fig8_policies_vs_k",
                "Fig. 8: BS AoI vs K, every policy (FRL, FRL + prior, MADDPG, MADDPG + prior, "
                "greedy, static, random) and the bound",
@@ -223,8 +220,12 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
     for e, recs in by_experiment.items():
         spec = FIGURES.get(e)  # an ad-hoc experiment (no figure): its name, one row per policy
         extra += [f"### {spec.caption if spec else e}", ""]
-        extra.append(results_table_markdown(recs, by=spec.table_by if spec else ("policy",))
-                     if recs else "_no records_")
+        shown = recs
+        if spec is not None and spec.table_note:
+            extra += [spec.table_note, ""]
+            continue
+        extra.append(results_table_markdown(shown, by=spec.table_by if spec else ("policy",))
+                     if shown else "_no records_")
         for n in (notes or {}).get(e, ()):
             extra.append(f"\n> note: {n}")
         extra.append("")
