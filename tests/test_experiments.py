@@ -42,6 +42,9 @@ EXPECTED = {
                                                  (2, 1), SEEDS))),
     "fig6_frl_vs_maddpg_l": (("hop2_subcarriers", "noma_users"),
                              set(itertools.product(ALL5, (1, 2, 3), (2, 1), SEEDS))),
+    "fig9_frl_vs_maddpg": ((), set(itertools.product(
+        ("frl", "maddpg", "frl[paper]", "maddpg[paper]", "random", "greedy", "greedy_obs"),
+        (100, 101, 102, 103, 104)))),
     "fig8_policies_vs_k": (("num_devices",),
                            set(itertools.product(("frl", "frl+prior", "maddpg", "maddpg+prior",
                                                   "greedy", "static", "random"), (9, 15, 18),
@@ -124,10 +127,12 @@ def test_identical_runs_share_a_key(plan):
     policies = [j.spec.policy for j in unique.values() if j.spec.learned]
     assert key("fig4b_high_load", "greedy", 2, num_devices=18, uav_compute=False) == key(
         "fig4_uav_compute", "greedy", 2, num_devices=18, uav_compute=False)
-    # fig. 4b adds K = 24, 30 × 2 modes × 3 fixed policies × 3 seeds to fig. 4's heuristic runs
-    assert len(unique) == 219 + 36 and len(policies) == 93
+    # fig. 4b adds K = 24, 30 × 2 modes × 3 fixed policies × 3 seeds to fig. 4's heuristic
+    # runs; fig. 9 4 learned × 5 fresh seeds and 3 heuristics × 5 seeds
+    assert len(unique) == 219 + 36 + 35 and len(policies) == 93 + 20
     assert {p: policies.count(p) for p in set(policies)} == {
-        "frl": 42, "maddpg": 33, "frl+prior": 9, "maddpg+prior": 9}
+        "frl": 47, "maddpg": 38, "frl+prior": 9, "maddpg+prior": 9, "frl[paper]": 5,
+        "maddpg[paper]": 5}
 
 
 def test_profile_tracks_are_the_profiles_defaults():
@@ -369,7 +374,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
                  "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
                  "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "255 unique runs (93 trained" in text
+    assert "290 unique runs (113 trained" in text
     # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
     # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
     # subcarriers lower, more devices higher) except "relay-only better below 16"

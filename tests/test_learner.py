@@ -33,7 +33,7 @@ def test_factory_defaults() -> None:
     assert frl.critic_optim.param_groups[0]["lr"] == 1e-3
     assert frl.actor_optim.param_groups[0]["lr"] == 1e-4
     mad = make_learner("maddpg", CFG, net="quick")
-    assert isinstance(mad.loss, MADDPGLoss) and mad.policy_delay == 1 and mad.federation is None
+    assert isinstance(mad.loss, MADDPGLoss) and mad.policy_delay == 2 and mad.federation is None
     assert make_learner("frl", CFG, net=NET, federation_every=None).federation is None
     assert set(ALGOS) == {"frl", "maddpg"}
 
@@ -60,6 +60,26 @@ def test_policy_delay_counts() -> None:
     for _ in range(4):
         mad.update(b)
     assert (mad.critic_updates, mad.actor_updates, mad.federation_rounds) == (4, 4, 0)
+
+
+@pytest.mark.parametrize("track", ["paper", "cpu", "cpu_prior"])
+def test_frl_and_maddpg_of_a_track_make_the_same_updates(track: str) -> None:
+    """SPEC §10 (fair comparison): FRL and MADDPG of one learning track make the same number
+    of critic and actor updates (the policy delay and the critic warm-up are learning
+    options, shared by construction)."""
+    from uavmec.training.config import options_of, yaml_values
+
+    learning = yaml_values("learning", track)
+    counts = {}
+    for algo in ("frl", "maddpg"):
+        hp = options_of(yaml_values("algo", algo), learning)
+        learner = make_learner(algo, CFG, net=NET, seed=0, policy_delay=hp["policy_delay"],
+                               critic_warmup=2)
+        b = _batch()
+        for _ in range(7):
+            learner.update(b)
+        counts[algo] = (learner.critic_updates, learner.actor_updates)
+    assert counts["frl"] == counts["maddpg"] and counts["frl"][1] > 0
 
 
 def test_federation_rounds_every_ef_actor_updates() -> None:

@@ -184,19 +184,21 @@ def test_every_learned_record_states_every_option_it_ran():
             "name", "uav_reward", "shaping", "shaping_scale"}
         assert set(options) == want, job.spec.label()
         assert options["name"] == job.spec.algo
+        # SPEC §10 (fair comparison): FRL with its local critics and one common
+        # initialisation in every track, the same policy delay for both algorithms
         if job.spec.algo == "frl":
-            assert options["use_local_critics"] is False  # the quick profile's choice, stated
-        assert counts_stated(store.load(job.key).extra, job.spec.algo)
+            assert options["use_local_critics"] is True and options["federation_init"] == "common"
+        assert options["policy_delay"] == 2
+        assert extra_counts(store.load(job.key).extra, job.spec.algo)
         assert options["prior"] == ("greedy" if job.spec.policy.endswith("+prior") else "none")
 
 
-def counts_stated(extra, algo) -> bool:
-    """A learned record states its critic and actor updates and federation rounds: the quick
-    profile's (50 − 2 warm-up iterations) × 16 = 768 critic updates give (768 − 500 critic
-    warm-up) / d actor updates — 134 for FRL (d = 2), 268 for MADDPG (d = 1): the unequal
-    budgets the branch `fair-comparison` removes — and FRL ⌊134 / 10⌋ = 13 rounds."""
-    return (extra["critic_updates"] == 768
-            and extra["actor_updates"] == (134 if algo == "frl" else 268)
+def extra_counts(extra, algo) -> bool:
+    """A learned record states its critic and actor updates and federation rounds, and the
+    quick profile's (50 − 2 warm-up iterations) × 16 = 768 critic updates give
+    (768 − 500 critic warm-up) / 2 = 134 actor updates for both algorithms, and FRL
+    ⌊134 / 10⌋ = 13 federation rounds."""
+    return (extra["critic_updates"] == 768 and extra["actor_updates"] == 134
             and extra["federation_rounds"] == (13 if algo == "frl" else 0))
 
 

@@ -6,7 +6,6 @@ defaults:
   - _self_
 name: frl
 critic_lr: 1.0e-3
-policy_delay: 2           # d: critic updates per actor update
 federation_every: 10      # E_f actor updates per aggregation round; null = never
 federation_weight: 0.5    # w = Ω_mm; 1 = no federation, 1/M = full averaging
 policy_noise: 0.2         # target policy smoothing std

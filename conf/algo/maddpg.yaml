@@ -6,6 +6,5 @@ defaults:
   - _self_
 name: maddpg
 critic_lr: 1.0e-3
-policy_delay: 1
 max_grad_norm: null       # null = no clipping
 compile_update: false     # torch.compile both losses (forward + backward); slower than eager on a 2-core CPU (docs/notes/performance-history.md)

@@ -18,8 +18,5 @@ move_head: cell           # the move attends over the UAV's own Voronoi cell
 critic_arch: device
 prefill_greedy: 10
 prefill_random: 5
-use_local_critics: false  # FRL only: off in this track (its local critics' move gradient pointed the wrong way)
-federation_init: independent  # FRL only
-# The fair comparison of SPEC §10 (FRL with its local critics and one common initialisation,
-# the same policy delay for both algorithms) is the branch `fair-comparison`; it becomes
-# this track when its reproduction's records are committed (docs/notes/learning-study.md).
+# FRL runs as SPEC §10 defines it here too: local critics on, federated UAV actors from one
+# common initialisation, policy delay 2 for both algorithms (learning=paper's values).

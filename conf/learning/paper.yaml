@@ -18,6 +18,7 @@ critic_arch: mlp          # mlp | device (one shared per-device value head) | de
 critic_afterstate: false  # critics see the state after the move's deterministic part
 target_update: actor      # actor (soft-update targets after each actor step) | critic (after each critic step)
 critic_warmup: 0          # critic updates before the first actor update
+policy_delay: 2           # d: critic updates per actor update (SPEC §10), the same for both algorithms
 score_head: mlp           # mlp (K score outputs) | shared (one per-device head) | cell (shared + "in my Voronoi cell")
 move_head: mlp            # mlp | attend | cell (with score_head=shared|cell: move toward a learned soft choice of devices)
 prior: none               # none | greedy | static: the actors are residuals on that heuristic

@@ -91,6 +91,13 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
     FigureSpec("fig6_frl_vs_maddpg_l", "Fig. 6: BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA",
                lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
                ("policy", "env.noma_users", "env.hop2_subcarriers")),
+    FigureSpec("fig9_frl_vs_maddpg",
+               "Fig. 9: the paper's question on fresh seeds (100–104): FRL vs MADDPG, return per "
+               "training episode, under learning=cpu (solid) and learning=paper (dashed)",
+               lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg", "frl[paper]",
+                                                              "maddpg[paper]"),
+                                                 references=(*REFS, "greedy_obs")),
+               ("policy",)),
     FigureSpec("fig8_policies_vs_k",
                "Fig. 8: BS AoI vs K, every policy (FRL, FRL + prior, MADDPG, MADDPG + prior, "
                "greedy, static, random) and the bound",

@@ -57,6 +57,7 @@ class LearningConfig:
     critic_afterstate: bool
     target_update: str
     critic_warmup: int
+    policy_delay: int     # the same for every algorithm: equal actor updates
     score_head: str
     move_head: str
     prior: str
@@ -77,7 +78,6 @@ class MADDPGConfig:
 
     name: str
     critic_lr: float
-    policy_delay: int
     max_grad_norm: Optional[float]
     compile_update: bool
 
@@ -88,7 +88,6 @@ class FRLConfig:
 
     name: str
     critic_lr: float
-    policy_delay: int
     federation_every: Optional[int]
     federation_weight: float
     policy_noise: float

@@ -3,7 +3,6 @@
 # registered by docs/examples/maddpg_huber.py (imports=[docs/examples/maddpg_huber.py]).
 name: maddpg_huber
 critic_lr: 1.0e-3
-policy_delay: 1
 max_grad_norm: null
 compile_update: false
 huber_delta: 1.0          # |TD error| where the loss turns from quadratic to linear
