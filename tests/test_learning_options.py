@@ -321,7 +321,7 @@ def test_learning_tracks_are_complete_and_typed() -> None:
     # the merged options: FRL's structure keys only for FRL; a key in both groups is refused
     merged = options_of({"name": "maddpg", "critic_lr": 1e-3}, cpu)
     assert "use_local_critics" not in merged and merged["n_step"] == 5
-    assert options_of({"name": "frl"}, cpu)["use_local_critics"] is False
+    assert options_of({"name": "frl"}, cpu)["use_local_critics"] is True
     with pytest.raises(ValueError, match="gamma"):
         options_of({"name": "frl", "gamma": 0.9}, cpu)
 
