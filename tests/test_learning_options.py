@@ -304,7 +304,7 @@ def test_learning_tracks_are_complete_and_typed() -> None:
     assert {k for k in cpu if cpu[k] != paper[k]} - {"name"} == {
         "uav_reward", "gamma", "n_step", "reward_centering", "critic_layernorm",
         "target_update", "critic_warmup", "score_head", "move_head", "critic_arch",
-        "prefill_greedy", "prefill_random", "use_local_critics"}
+        "prefill_greedy", "prefill_random", "use_local_critics", "federation_init"}
     assert {k: prior[k] for k in prior if prior[k] != cpu[k] and k != "name"} == {
         "prior": "greedy", "learn": ["score"], "score_centring": True, "actor_lr": 1e-3,
         "score_head": "cell", "critic_arch": "device_select"}
