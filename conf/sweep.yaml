@@ -6,6 +6,7 @@ defaults:
   - env: paper
   - algo: frl              # frl | maddpg (trained) | random | greedy | static (evaluated only)
   - profile: quick
+  - ablation: full          # FRL's named ablations (conf/ablation/): full = none removed
   - logger: none
   - override hydra/launcher: local   # joblib, n_jobs 2 (conf/hydra/launcher/local.yaml); hydra/launcher=slurm for SLURM
   - _self_

@@ -2,6 +2,7 @@ defaults:
   - env: paper
   - algo: frl
   - profile: quick
+  - ablation: full          # FRL's named ablations (conf/ablation/): full = none removed
   - logger: csv
   - override hydra/job_logging: none   # no train.log: Hydra writes no file (see hydra.run below)
   - _self_

@@ -45,6 +45,10 @@ EXPECTED = {
     "fig9_frl_vs_maddpg": ((), set(itertools.product(
         ("frl", "maddpg", "frl[paper]", "maddpg[paper]", "random", "greedy", "greedy_obs"),
         (100, 101, 102, 103, 104)))),
+    "fig10_frl_ablation": ((), set(itertools.product(
+        ("frl", "frl/no_local_critics", "frl/one_global_critic", "frl/no_federation",
+         "frl/independent_init", "frl/policy_delay_1", "random", "greedy"),
+        (100, 101, 102, 103, 104)))),
     "fig8_policies_vs_k": (("num_devices",),
                            set(itertools.product(("frl", "frl+prior", "maddpg", "maddpg+prior",
                                                   "greedy", "static", "random"), (9, 15, 18),
@@ -128,11 +132,14 @@ def test_identical_runs_share_a_key(plan):
     assert key("fig4b_high_load", "greedy", 2, num_devices=18, uav_compute=False) == key(
         "fig4_uav_compute", "greedy", 2, num_devices=18, uav_compute=False)
     # fig. 4b adds K = 24, 30 × 2 modes × 3 fixed policies × 3 seeds to fig. 4's heuristic
-    # runs; fig. 9 4 learned × 5 fresh seeds and 3 heuristics × 5 seeds
-    assert len(unique) == 219 + 36 + 35 and len(policies) == 93 + 20
+    # runs; fig. 9 4 learned × 5 fresh seeds and 3 heuristics × 5 seeds; fig. 10 5 ablations ×
+    # the same 5 seeds (its full FRL and heuristics are fig. 9's)
+    assert len(unique) == 219 + 36 + 35 + 25 and len(policies) == 93 + 20 + 25
+    ablated = {f"frl/{n}": 5 for n in ("no_local_critics", "one_global_critic", "no_federation",
+                                        "independent_init", "policy_delay_1")}
     assert {p: policies.count(p) for p in set(policies)} == {
         "frl": 47, "maddpg": 38, "frl+prior": 9, "maddpg+prior": 9, "frl[paper]": 5,
-        "maddpg[paper]": 5}
+        "maddpg[paper]": 5, **ablated}
 
 
 def test_profile_tracks_are_the_profiles_defaults():
@@ -374,7 +381,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
                  "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
                  "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "290 unique runs (113 trained" in text
+    assert "315 unique runs (138 trained" in text
     # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
     # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
     # subcarriers lower, more devices higher) except "relay-only better below 16"

@@ -206,15 +206,22 @@ PROFILE_TRACK = {"smoke": "paper", "quick": "cpu", "paper": "paper"}
 
 
 def policy_label(algo: str, *, prior: Any = None, learning: Any = None,
-                 profile: Any = None) -> str:
+                 profile: Any = None, options: Mapping[str, Any] | None = None) -> str:
     """The policy name of a run: ``algo``, ``+prior`` for a residual on the greedy prior,
+    ``/<ablation>`` where its ``options`` are a named ablation's
+    (:func:`~uavmec.analysis.ablation.ablation_of`, e.g. ``frl/no_local_critics``),
     ``[track]`` where a learned run's learning track (``learning`` without ``_prior``)
     is not its ``profile``'s default (:data:`PROFILE_TRACK`). Heuristics: ``algo``."""
     if not is_learned(algo):
         return algo
+    from uavmec.analysis.ablation import ablation_of
+
     name = algo
     if prior not in (None, "none"):
         name = f"{algo}+prior" if prior == "greedy" else f"{algo}+{prior}-prior"
+    ablated = ablation_of(options)
+    if ablated:
+        name = f"{name}/{ablated}"
     if isinstance(learning, str):
         track = learning[:-len("_prior")] if learning.endswith("_prior") else learning
         default = PROFILE_TRACK.get(profile)
@@ -226,12 +233,14 @@ def policy_label(algo: str, *, prior: Any = None, learning: Any = None,
 def policy_of(record: RunRecord) -> str:
     """``algo``, with ``+prior`` for a learner trained as a residual on the greedy prior
     (the ``prior`` its record states: ``extra.options``, else ``extra.algo_config``; SPEC
-    §10b), e.g. ``frl+prior``, and with ``[track]`` where it ran another learning track
+    §10b), e.g. ``frl+prior``, ``/<ablation>`` for a named ablation of its options
+    (``frl/no_local_critics``), and ``[track]`` where it ran another learning track
     than its profile's default (:data:`PROFILE_TRACK`), e.g. ``frl[paper]`` for
     ``learning=paper`` at ``profile=quick``. Heuristics are their own name."""
-    prior = (record.extra.get("options") or record.extra.get("algo_config") or {}).get("prior")
-    return policy_label(record.algo, prior=prior, learning=record.extra.get("learning"),
-                        profile=record.extra.get("profile"))
+    options = record.extra.get("options") or record.extra.get("algo_config") or {}
+    return policy_label(record.algo, prior=options.get("prior"),
+                        learning=record.extra.get("learning"),
+                        profile=record.extra.get("profile"), options=options)
 
 
 def make_record(*, algo: str, seed: int, cfg: EnvConfig, aoi_uav: float, aoi_bs: float,

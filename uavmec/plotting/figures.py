@@ -475,6 +475,86 @@ def fig8_policies_vs_devices(records: Sequence[RunRecord], out_stem: str | Path,
     return _save(fig, out_stem)
 
 
+def _ablation_values(records: Sequence[RunRecord], base: str
+                     ) -> dict[str, dict[int, float]]:
+    """BS AoI by seed of ``base`` (the full method) and of each ``base/<ablation>``."""
+    out: dict[str, dict[int, float]] = {}
+    for r in records:
+        p = r.policy
+        if p == base or p.startswith(f"{base}/"):
+            out.setdefault(p, {})[r.seed] = r.aoi_bs
+    return dict(sorted(out.items(), key=lambda kv: (kv[0] != base, kv[0])))
+
+
+def fig10_frl_ablation(records: Sequence[RunRecord], out_stem: str | Path, *, base: str = "frl",
+                       references: Sequence[str] = ("greedy",),
+                       where: Mapping[str, Any] | None = None) -> Paths:
+    """Fig. 10 (not in the paper): BS AoI of FRL and of each ablation of one of its parts
+    (``frl/<ablation>``, conf/ablation/), mean ± 95 % CI over seeds, with the reference
+    policies on the same seeds as vertical lines (random's, ≈ 2× greedy's, would hide the
+    differences: it is in the table)."""
+    recs = _select(records, where)
+    fig, axes = _figure(1, width=5.6, height=3.6)
+    ax = axes[0]
+    values = _ablation_values(recs, base)
+    if not values:
+        _no_data(ax, "FRL and its ablations")
+    names = list(values)
+    color = style_of(base)["color"]
+    for i, name in enumerate(names):  # a forest plot: the full method on top
+        ci = mean_ci(values[name].values())
+        err = ci.half_width if math.isfinite(ci.half_width) else 0.0
+        ax.errorbar(ci.mean, i, xerr=err, color=color, marker="o" if name == base else "s",
+                    markerfacecolor=color if name == base else "white", capsize=3, zorder=3)
+    ax.set_yticks(range(len(names)),
+                  ["FRL (full)" if n == base else n.split("/", 1)[1].replace("_", " ")
+                   for n in names], fontsize=8)
+    ax.set_ylim(len(names) - 0.5, -0.5)
+    seeds = set().union(*(v.keys() for v in values.values())) if values else set()
+    for ref in references:
+        vals = [r.aoi_bs for r in recs if r.policy == ref and r.seed in seeds]
+        if vals:
+            st = style_of(ref)
+            ax.axvline(math.fsum(vals) / len(vals), color=st["color"], linestyle="--",
+                       linewidth=1.2, label=f"{st['label']} (same seeds)", zorder=2)
+    ax.set_xlabel(TIER["aoi_bs"])
+    ax.set_title("FRL with one part removed")
+    ax.grid(True, axis="x", alpha=0.3)
+    return _save(fig, out_stem)
+
+
+def ablation_table_markdown(records: Sequence[RunRecord], *, base: str = "frl",
+                            reference: str = "greedy") -> str:
+    """Markdown table of fig. 10: per variant, seeds, BS AoI (mean ± 95 % CI), BS AoI over
+    ``reference``'s on the same seeds, and the full method's paired improvement over the
+    variant (1 − full/variant per seed: > 0 where the removed part helps) with its CI."""
+    values = _ablation_values(records, base)
+    refs = {r.seed: r.aoi_bs for r in records if r.policy == reference}
+    lines = [f"| FRL variant | seeds | AoI BS (slots) | BS / {reference} | full FRL vs variant "
+             "(1 − full/variant) | 95 % CI | the part |",
+             "|---|---:|---:|---:|---:|---|---|"]
+    full = values.get(base, {})
+    for name, by_seed in values.items():
+        ci = mean_ci(by_seed.values())
+        common = sorted(set(by_seed) & set(refs))
+        ratio = mean_ci([by_seed[s] / refs[s] for s in common]) if common else None
+        cells = ["FRL (full)" if name == base else name.split("/", 1)[1],
+                 str(ci.n), _fmt(ci.mean, ci.half_width),
+                 _fmt(ratio.mean, ratio.half_width) if ratio else "–"]
+        paired = sorted(set(by_seed) & set(full))
+        if name == base or len(paired) < 2:
+            cells += ["–", "–", "–"]
+        else:
+            from uavmec.analysis.stats import compare
+
+            e = compare([full[s] for s in paired], [by_seed[s] for s in paired], paired=True)
+            word = ("helps" if e.low > 0 else "hurts" if e.high < 0 else "inconclusive")
+            cells += [f"{100 * e.effect:+.1f} %", f"[{100 * e.low:+.1f}, {100 * e.high:+.1f}] %",
+                      f"**{word}**"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 # ----------------------------------------------------------------------------- tables
 def _fmt(ci_mean: float, hw: float) -> str:
     return f"{ci_mean:.2f} ± {hw:.2f}" if math.isfinite(hw) else f"{ci_mean:.2f} ± n/a"

@@ -62,6 +62,8 @@ class FigureSpec:
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     table_note: str = ""
     """Instead of a table: where the page shows this figure's numbers."""
+    table: Callable[[Sequence[RunRecord]], str] | None = None
+    """The figure's own table (markdown, from its records) instead of the results table."""
 
 
 FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
@@ -103,6 +105,11 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                "greedy, static, random) and the bound",
                lambda r, p: _plot().fig8_policies_vs_devices(r, p),
                ("policy", "env.num_devices")),
+    FigureSpec("fig10_frl_ablation",
+               "Fig. 10: FRL and its ablations on fresh seeds (100–104), default scenario, "
+               "learning=cpu: one part removed at a time (conf/ablation/)",
+               lambda r, p: _plot().fig10_frl_ablation(r, p),
+               ("policy",), table=lambda r: _plot().ablation_table_markdown(r)),
 )}
 EXPERIMENTS = tuple(FIGURES)
 
@@ -231,8 +238,12 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
         if spec is not None and spec.table_note:
             extra += [spec.table_note, ""]
             continue
-        extra.append(results_table_markdown(shown, by=spec.table_by if spec else ("policy",))
-                     if shown else "_no records_")
+        if not shown:
+            extra.append("_no records_")
+        elif spec is not None and spec.table is not None:
+            extra.append(spec.table(shown))
+        else:
+            extra.append(results_table_markdown(shown, by=spec.table_by if spec else ("policy",)))
         for n in (notes or {}).get(e, ()):
             extra.append(f"\n> note: {n}")
         extra.append("")

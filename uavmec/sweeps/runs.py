@@ -120,7 +120,8 @@ class RunSpec:
         another learning track than the profile's (as
         :func:`~uavmec.analysis.results.policy_of` names its record)."""
         return policy_label(self.algo, prior=self.algo_config.get("prior"),
-                            learning=self.learning, profile=self.profile.get("name"))
+                            learning=self.learning, profile=self.profile.get("name"),
+                            options=self.algo_config)
 
     @property
     def eval_episodes(self) -> int:
@@ -210,6 +211,8 @@ def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise UsageError(f"`seed` must be an integer, got {seed!r}")
     offset = node.get("eval_seed_offset", 1_000_003)
+    if not is_learned(name):  # a heuristic has no options: algo.* an ablation sets is not its
+        algo = {"name": name}
     return RunSpec(str(name), algo, env, profile, int(seed), int(offset),
                    None if track is None else str(track))
 
