@@ -252,10 +252,12 @@ def _varying(envs: Sequence[Mapping[str, Any]]) -> str:
 def _contrast_rows(records: Sequence[RunRecord], *, kind: str, claim: str, paper: str,
                    key: str, a: Any, b: Any, a_label: str, b_label: str, sign: int,
                    policies: Sequence[str], pooled: bool = True,
-                   only_default: bool = False, magnitude: float | None = None
-                   ) -> list[ClaimRow]:
+                   only_default: bool = False, magnitude: float | None = None,
+                   randoms: Mapping[tuple[str, int], float] | None = None) -> list[ClaimRow]:
+    """Rows of one contrast ``key`` = ``a`` vs ``b``; ``randoms`` (:func:`_random_values`
+    of ``records``, computed here if not given) flags the failed learners."""
     rows: list[ClaimRow] = []
-    randoms = _random_values(records)
+    randoms = _random_values(records) if randoms is None else randoms
     name = key.split(".", 1)[1] if key.startswith("env.") else None
     pairable = name not in EPISODE_KEYS
     for pol in policies:
@@ -279,13 +281,14 @@ def _contrast_rows(records: Sequence[RunRecord], *, kind: str, claim: str, paper
 
 
 def _axis_rows(records: Sequence[RunRecord], *, claim: str, paper: str, x: str, low_first: bool,
-               policies: Sequence[str]) -> list[ClaimRow]:
+               policies: Sequence[str],
+               randoms: Mapping[tuple[str, int], float] | None = None) -> list[ClaimRow]:
     """The extreme values of the env axis ``x`` against each other in every matched series:
     the side the paper says is better first (the smallest value if ``low_first``)."""
     name = x.split(".", 1)[1]
     sym = SYMBOL.get(name, name)
     rows: list[ClaimRow] = []
-    randoms = _random_values(records)
+    randoms = _random_values(records) if randoms is None else randoms
     for pol in policies:
         series: dict[str, tuple[dict[str, Any], dict[Any, list[RunRecord]]]] = {}
         for r in records:
@@ -381,13 +384,15 @@ def _present(records: Sequence[RunRecord], candidates: Sequence[str]) -> list[st
 
 
 def model_claims(records: Sequence[RunRecord], *,
-                 policies: Sequence[str] = MODEL_POLICIES) -> list[ClaimRow]:
+                 policies: Sequence[str] = MODEL_POLICIES,
+                 randoms: Mapping[tuple[str, int], float] | None = None) -> list[ClaimRow]:
     """The model claims (module docstring) over the policies that have records."""
     pols = _present(records, policies)
-    randoms = _random_values(records)
+    randoms = _random_values(records) if randoms is None else randoms
     rows = _contrast_rows(records, kind="model", claim="PD-NOMA vs OFDMA",
                           paper="NOMA better than OFDMA", key="env.noma_users", a=2, b=1,
-                          a_label="PD-NOMA", b_label="OFDMA", sign=1, policies=pols)
+                          a_label="PD-NOMA", b_label="OFDMA", sign=1, policies=pols,
+                          randoms=randoms)
     paper_lo = "relay-only better below ≈ 16 devices"
     paper_hi = "UAV compute ≈ 28 % better at high load"
     for pol in pols:
@@ -417,17 +422,19 @@ def model_claims(records: Sequence[RunRecord], *,
                                       "crossing ≈ 16 devices",
                                       failed=_failed([s for p in pts for s in p[2:]], randoms)))
     rows += _axis_rows(records, claim="AoI vs hop-1 subcarriers F", paper="AoI falls with F",
-                       x="env.hop1_subcarriers", low_first=False, policies=pols)
+                       x="env.hop1_subcarriers", low_first=False, policies=pols, randoms=randoms)
     rows += _axis_rows(records, claim="AoI vs hop-2 subcarriers L", paper="AoI falls with L",
-                       x="env.hop2_subcarriers", low_first=False, policies=pols)
+                       x="env.hop2_subcarriers", low_first=False, policies=pols, randoms=randoms)
     rows += _axis_rows(records, claim="AoI vs number of devices K", paper="AoI rises with K",
-                       x="env.num_devices", low_first=True, policies=pols)
+                       x="env.num_devices", low_first=True, policies=pols, randoms=randoms)
     return rows
 
 
-def learner_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
+def learner_claims(records: Sequence[RunRecord], *,
+                   randoms: Mapping[tuple[str, int], float] | None = None) -> list[ClaimRow]:
     """FRL vs MADDPG from scratch and on the greedy prior: the default scenario (every
     matched setting where the default was not run) and the pool of every matched setting."""
+    randoms = _random_values(records) if randoms is None else randoms
     rows = []
     pairs = [("frl", "maddpg", "FRL ≈ 38 % better than MADDPG"),
              ("frl+prior", "maddpg+prior",
@@ -444,12 +451,14 @@ def learner_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
         rows += _contrast_rows(records, kind="learner", claim=f"{name(a)} vs {name(b)}",
                                paper=paper, key="policy", a=a, b=b, a_label=name(a),
                                b_label=name(b), sign=1, policies=[a], only_default=True,
-                               magnitude=PAPER_MAGNITUDE["FRL vs MADDPG"])
+                               magnitude=PAPER_MAGNITUDE["FRL vs MADDPG"], randoms=randoms)
     return rows
 
 
 def all_claims(records: Sequence[RunRecord]) -> list[ClaimRow]:
-    return model_claims(records) + learner_claims(records)
+    """The model claims, then the learner claims (``random``'s values computed once)."""
+    randoms = _random_values(records)
+    return model_claims(records, randoms=randoms) + learner_claims(records, randoms=randoms)
 
 
 # ----------------------------------------------------------------------------- markdown
@@ -485,8 +494,10 @@ def claims_markdown(rows: Sequence[ClaimRow]) -> str:
              "Each policy on the same seeds and episodes; `greedy` and `static` are fixed "
              "policies (the effect of the model without learning noise), then the learned ones."),
             ("learner", "### Learner claims",
-             "Same options for both learners; the residual variants learn on the greedy "
-             "prior (`algo.prior=greedy`).")):
+             "FRL and MADDPG of a row ran the same learning track (`learning=…`, named as "
+             "`[track]` where it is not the profile's); what each algorithm is in each track, "
+             "with its update counts: docs/algorithms.md §8. The `+prior` variants learn as a "
+             "residual on greedy's observation-only twin (`algo.prior=greedy`).")):
         mine = [r for r in rows if r.kind == kind]
         lines += [title, "", intro, ""]
         if not mine:

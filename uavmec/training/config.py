@@ -190,8 +190,8 @@ def is_learned(name: str) -> bool:
 ConfigStore.instance().store(group="learning", name="schema", node=LearningConfig,
                              package="learning")
 register_algorithm("maddpg", MADDPGConfig)
-# FRL's learning keys are declared here as well as with its builder (learner module): options_of
-# must leave them out of MADDPG's options also where that module is not imported (run keys)
+# the builders are attached by uavmec.training.learner; FRL's learning keys are declared here
+# only, so that options_of leaves them out of MADDPG's options also without the learner (run keys)
 register_algorithm("frl", FRLConfig, learning_keys=FRL_LEARNING_KEYS)
 
 

@@ -433,11 +433,12 @@ def build_frl(env_cfg: EnvConfig, net: NetworkConfig, hp: Mapping[str, Any],
 
 
 def _register_builtins() -> None:
-    from uavmec.training.config import (FRL_LEARNING_KEYS, FRLConfig, MADDPGConfig,
-                                        register_algorithm)
+    """Attach the builders to the entries ``uavmec.training.config`` registered (their
+    configs and FRL's ``learning_keys`` are declared there, so that run keys need no learner)."""
+    from uavmec.training.config import register_algorithm
 
-    register_algorithm("maddpg", MADDPGConfig, build=build_maddpg)
-    register_algorithm("frl", FRLConfig, build=build_frl, learning_keys=FRL_LEARNING_KEYS)
+    register_algorithm("maddpg", build=build_maddpg)
+    register_algorithm("frl", build=build_frl)
 
 
 _register_builtins()
