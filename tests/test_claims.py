@@ -127,7 +127,7 @@ def test_pooled_and_learner_rows_by_hand():
     assert pooled.effect.effect == pytest.approx(sum(want) / 3) and pooled.verdict == "agrees"
     learn = {r.claim: r for r in learner_claims(recs)}
     frl = learn["FRL vs MADDPG"]
-    assert frl.setting == "default scenario" and frl.verdict == "agrees"
+    assert frl.setting == "default scenario, tuning seeds 0–2" and frl.verdict == "agrees"
     assert frl.effect.effect == pytest.approx(sum(1 - (8 + 0.1 * s) / (10 + 0.1 * s)
                                                   for s in (0, 1, 2)) / 3)
     prior = learn["FRL+prior vs MADDPG+prior"]
@@ -137,6 +137,22 @@ def test_pooled_and_learner_rows_by_hand():
     # a single seed: an effect without interval, and no verdict
     one = [r for r in all_claims([x for x in recs if x.seed == 0]) if r.effect is not None]
     assert one and all(r.verdict == "needs ≥ 2 seeds" and not r.effect.has_ci for r in one)
+
+
+def test_learner_claims_keep_fresh_seeds_apart_from_tuning_seeds():
+    """FRL 20 % better than MADDPG on the tuning seeds 0–2 and 10 % worse on the fresh seeds
+    100–102: two rows, each on its own seeds (pooling would hide that the result did not
+    carry to seeds nobody tuned on)."""
+    recs = []
+    for s, d in enumerate((0.0, 0.01, -0.01)):
+        recs += [rec("maddpg", s, 10.0), rec("frl", s, 8.0 + d),
+                 rec("maddpg", 100 + s, 10.0), rec("frl", 100 + s, 11.0 + d)]
+    rows = [r for r in learner_claims(recs) if r.claim == "FRL vs MADDPG"]
+    assert [r.setting for r in rows] == ["default scenario, tuning seeds 0–2",
+                                         "default scenario, fresh seeds 100–102"]
+    assert rows[0].verdict == "agrees" and rows[0].effect.n == 3
+    assert rows[1].verdict == "disagrees"
+    assert rows[1].effect.effect == pytest.approx(-0.1, abs=1e-3)
 
 
 def test_magnitude_verdicts_by_hand():

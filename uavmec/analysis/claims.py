@@ -37,6 +37,7 @@ and seeds — is flagged, so that a learner's failure is not read as a model eff
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass
@@ -65,6 +66,9 @@ PAPER_MAGNITUDE = {"FRL vs MADDPG": 0.38,  # every learner row (each track, with
                    "UAV compute vs relay-only: crossing": 16.0}
 """The paper's numbers: effects 1 − a/b (FRL vs MADDPG, UAV compute at high load) and the
 crossing K."""
+FRESH_SEEDS_FROM = 100
+"""Seeds from this one up were never used to choose an option (the learning options were
+tuned on seeds 0–2 and 20–22): learner claims are reported apart on the two groups."""
 FAILED_VS_RANDOM = 0.9
 """A learned policy at or above this fraction of random's BS AoI has failed (SPEC §13)."""
 HEURISTIC_POLICIES = frozenset({"greedy", "static", "random", "greedy_obs"})
@@ -444,14 +448,25 @@ def learner_claims(records: Sequence[RunRecord], *,
         pairs += [(f"{a}[{t}]", f"{b}[{t}]", f"{paper} (learning={t})") for a, b, paper in pairs[:2]]
     label = {"frl": "FRL", "maddpg": "MADDPG", "frl+prior": "FRL+prior",
              "maddpg+prior": "MADDPG+prior"}
+    def name(p: str) -> str:
+        base, _, track = p.partition("[")
+        return label[base] + (f" [{track}" if track else "")
+
+    groups = (("tuning", [r for r in records if r.seed < FRESH_SEEDS_FROM]),
+              ("fresh", [r for r in records if r.seed >= FRESH_SEEDS_FROM]))
     for a, b, paper in pairs:
-        def name(p: str) -> str:
-            base, _, track = p.partition("[")
-            return label[base] + (f" [{track}" if track else "")
-        rows += _contrast_rows(records, kind="learner", claim=f"{name(a)} vs {name(b)}",
-                               paper=paper, key="policy", a=a, b=b, a_label=name(a),
-                               b_label=name(b), sign=1, policies=[a], only_default=True,
-                               magnitude=PAPER_MAGNITUDE["FRL vs MADDPG"], randoms=randoms)
+        for which, recs in groups:
+            seeds = sorted({r.seed for r in recs if r.policy in (a, b)})
+            if not seeds:
+                continue
+            span = (f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1))
+                    else ", ".join(map(str, seeds)))
+            got = _contrast_rows(recs, kind="learner", claim=f"{name(a)} vs {name(b)}",
+                                 paper=paper, key="policy", a=a, b=b, a_label=name(a),
+                                 b_label=name(b), sign=1, policies=[a], only_default=True,
+                                 magnitude=PAPER_MAGNITUDE["FRL vs MADDPG"], randoms=randoms)
+            rows += [dataclasses.replace(r, setting=f"{r.setting}, {which} seeds {span}")
+                     for r in got]
     return rows
 
 
@@ -496,7 +511,9 @@ def claims_markdown(rows: Sequence[ClaimRow]) -> str:
             ("learner", "### Learner claims",
              "FRL and MADDPG of a row ran the same learning track (`learning=…`, named as "
              "`[track]` where it is not the profile's); what each algorithm is in each track, "
-             "with its update counts: docs/algorithms.md §8. The `+prior` variants learn as a "
+             "with its update counts: docs/algorithms.md §8. Rows on the tuning seeds (below "
+             f"{FRESH_SEEDS_FROM}, where the options were chosen) and on fresh seeds are apart. "
+             "The `+prior` variants learn as a "
              "residual on greedy's observation-only twin (`algo.prior=greedy`).")):
         mine = [r for r in rows if r.kind == kind]
         lines += [title, "", intro, ""]
