@@ -76,7 +76,7 @@ __all__ = [
 ]
 
 SCHEMA_VERSION = 1
-ALGOS = ("frl", "maddpg", "random", "greedy", "static")
+ALGOS = ("frl", "maddpg", "random", "greedy", "static", "greedy_obs")
 POLICIES = ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static", "random")
 """Policy names of :func:`policy_of`, in table order (a prior other than greedy reads
 ``<algo>+<prior>-prior``)."""
