@@ -1,8 +1,8 @@
 """The C++ CPU slot (the fast mode, :mod:`uavmec.env.cpu_kernel`) equals the eager reference.
 
 On the same state, actions (some outside [−1, 1], so the clamp is exercised) and slot
-randomness, every step of ten scenario families (K, F, L, NOMA/OFDMA, relay-only, fading
-off, both UAV rewards, shaping, a crowded area with collisions) and of scores full of ties,
+randomness, every step of nine scenario families (K, F, L, NOMA/OFDMA, relay-only, fading
+off, both UAV rewards, a crowded area with collisions) and of scores full of ties,
 the kernel's outputs against the eager slot's (:meth:`TwoHopAoIEnv._transition`: the
 sort-based rankings of :mod:`uavmec.physics`): integer and boolean entries (AoI, stages,
 owners, matchings, allocations, flags) equal, floats within 1e-5 (relative and absolute):
@@ -33,7 +33,6 @@ SCENARIOS = {
     "relay_only": {"uav_compute": False},
     "no_fading": {"fading": False},
     "team_reward": {"uav_reward": "team"},
-    "shaping": {"shaping": "coverage", "shaping_scale": 0.5},
     "crowded": {"num_uavs": 7, "area_m": 60.0, "min_separation_m": 12.0},
 }
 
@@ -229,8 +228,8 @@ def test_kernel_params_round_like_torch_scalars():
     as torch rounds a scalar operand): spot-check the compound ones against SPEC."""
     env = make_env(seed=0, offload_ratio=0.3, output_ratio=0.2, task_data_kb=[10, 40])
     ints, floats = kernel_params(env.cfg, env._bs_xy)
-    assert ints[:6] == [5, 15, 3, 4, 2, 100] and ints[10] == 0  # float32 observations
-    assert kernel_params(env.cfg, env._bs_xy, torch.bfloat16)[0][10] == 2
+    assert ints[:6] == [5, 15, 3, 4, 2, 100] and ints[9] == 0  # float32 observations
+    assert kernel_params(env.cfg, env._bs_xy, torch.bfloat16)[0][9] == 2
     assert floats[4] == 50.0**2 and floats[12] == (50.0 - 25.0) ** 2
     assert floats[18] == pytest.approx(0.7) and floats[19] == pytest.approx(0.06)
     assert floats[21] == 10 * 8192 and floats[22] == 30 * 8192

@@ -106,9 +106,8 @@ def test_step_tensors_equals_step():
 
 # ------------------------------------------------------------------ the kernel
 OTHER_SCENARIO = {"uav_compute": False, "noma_users": 1, "num_devices": 9,
-                  "hop1_subcarriers": 2, "hop2_subcarriers": 4, "uav_reward": "team",
-                  "shaping": "coverage"}
-"""Far from the default: relay-only, OFDMA, K = 9, F = 2, L = 4, team reward, shaping."""
+                  "hop1_subcarriers": 2, "hop2_subcarriers": 4, "uav_reward": "team"}
+"""Far from the default: relay-only, OFDMA, K = 9, F = 2, L = 4, team reward."""
 
 
 def test_kernel_matches_eager_100_slots(needs_kernel):

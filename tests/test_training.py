@@ -231,6 +231,7 @@ def test_resumed_run_equals_the_uninterrupted_one(tmp_path, monkeypatch, algo, o
     ("profile.batch_size=0", "profile.batch_size"),
     ("+env.num_devise=3", "env.num_devise"),
     ("+algo.tau=0.1", "algo.tau"),
+    ("learning.shaping=distance", "learning.shaping"),
 ])
 def test_bad_config_is_refused_before_work(tmp_path, override, field):
     run = _cli(override, f"run_dir={tmp_path}", timeout=60)

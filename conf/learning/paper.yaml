@@ -26,7 +26,7 @@ learn: all                # all, or a list of move, score, power, weight, cpu, b
 score_centring: false     # with a prior: centre the score residual over the K devices
 prefill_greedy: 0         # iterations of greedy (+ noise) episodes put in the replay before training
 prefill_random: 0         # iterations of random episodes put in the replay before training
-shaping: env              # env (as env.shaping says) | none | coverage: potential-based shaping of every training reward
-shaping_scale: env        # env | κ of the coverage potential (reward units per coverage radius)
+shaping: none             # none | coverage: potential-based shaping of every training reward (a transform of the training env)
+shaping_scale: 1.0        # κ of the coverage potential (reward units per coverage radius)
 use_local_critics: true   # FRL only: the local critics Q_i(o_i, a_i) of SPEC §10
 federation_init: common   # FRL only: common (every UAV actor starts from one init, FedAvg's broadcast; SPEC §10) | independent

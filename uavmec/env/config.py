@@ -22,8 +22,11 @@ FINISH_TOL = 1e-6
 
 UAV_REWARDS = ("voronoi", "team")
 """Valid values of ``uav_reward`` (SPEC §9)."""
-SHAPINGS = ("none", "coverage")
-"""Valid values of ``shaping`` (:mod:`uavmec.env.shaping`)."""
+REMOVED_KEYS: dict[str, Any] = {"shaping": "none", "shaping_scale": 1.0, "shaping_gamma": 0.99}
+"""Keys of older configs, records and checkpoints that are env keys no more, with the value
+the env now always behaves as: the reward shaping is the training env's transform
+(``learning.shaping``, :mod:`uavmec.env.shaping`). :meth:`EnvConfig.from_dict` drops them
+with ``shaping`` at ``none`` and refuses any other ``shaping``, naming where it went."""
 
 
 class ConfigError(ValueError):
@@ -94,13 +97,6 @@ class EnvConfig:
     """UAV reward: ``voronoi`` (mean A^U over the UAV's Voronoi cell, SPEC §9, the
     reference traces') or ``team`` (mean A^U over all devices); both minus the
     collision penalty when the UAV was blocked."""
-    shaping: str = "none"
-    """Training-only potential-based shaping of every reward (:mod:`uavmec.env.shaping`):
-    ``none`` or ``coverage``; set through ``algo.shaping``, never changes AoI."""
-    shaping_scale: float = 1.0
-    """κ of the ``coverage`` potential (reward units per coverage radius)."""
-    shaping_gamma: float = 0.99
-    """γ of F = γΦ(s') − Φ(s); the learner's discount, so the optimal policy is kept."""
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -108,6 +104,12 @@ class EnvConfig:
         """Build from a mapping (e.g. a Hydra ``env`` node) plus keyword overrides; validate."""
         merged: dict[str, Any] = dict(values or {})
         merged.update(overrides)
+        if merged.get("shaping", "none") != "none":
+            raise ConfigError("shaping", "is an env key no more: the reward shaping is a transform "
+                                         "of the training env, set `learning.shaping` "
+                                         f"(got {merged['shaping']!r})")
+        for key in REMOVED_KEYS:
+            merged.pop(key, None)
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(merged) - names)
         if unknown:
@@ -159,11 +161,6 @@ class EnvConfig:
         if not isinstance(self.uav_reward, str) or self.uav_reward not in UAV_REWARDS:
             raise ConfigError("uav_reward", f"must be one of {', '.join(UAV_REWARDS)}, "
                                             f"got {self.uav_reward!r}")
-        if not isinstance(self.shaping, str) or self.shaping not in SHAPINGS:
-            raise ConfigError("shaping", f"must be one of {', '.join(SHAPINGS)}, "
-                                         f"got {self.shaping!r}")
-        _check_real("shaping_scale", self.shaping_scale, low=0.0)
-        _check_real("shaping_gamma", self.shaping_gamma, low=0.0, high=1.0)
         positive = ("area_m", "uav_altitude_m", "max_step_m", "coverage_radius_m", "slot_s",
                     "hop1_bandwidth_hz", "device_power_w", "noise_w", "beta0", "uav_cpu_hz",
                     "bs_cpu_hz", "hop2_bandwidth_hz", "uav_power_w", "reward_scale_slots",

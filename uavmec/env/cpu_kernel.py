@@ -2,8 +2,8 @@
 16 (or 8) environments, on the CPU.
 
 :class:`CpuKernelSlot` runs ``csrc/slot_cpu.cpp``, a transcription of
-:meth:`TwoHopAoIEnv._transition` (slot, observations, state, rewards, shaping, the
-truncation flag) that walks the batch in blocks of W environments, one per lane of a
+:meth:`TwoHopAoIEnv._transition` (slot, observations, state, rewards, the truncation
+flag) that walks the batch in blocks of W environments, one per lane of a
 vector (W = 16, a 512-bit vector, on a CPU with AVX-512F; else 8, 256-bit), so that each
 instruction does its op for W environments. Lanes never mix: both widths give the same
 numbers bit for bit. A block's state, actions and intermediates (≈ 7.5 kB per env) stay
@@ -157,7 +157,7 @@ def kernel_params(cfg: EnvConfig, bs_xy: tuple[float, float],
     c = cfg
     ints = [c.num_uavs, c.num_devices, c.hop2_subcarriers, c.hop1_subcarriers, c.noma_users,
             c.episode_slots, int(c.fading), int(c.uav_compute), int(c.uav_reward == "voronoi"),
-            int(c.shaping != "none"), OBS_CODES[obs_dtype]]
+            OBS_CODES[obs_dtype]]
     (d_lo, d_hi), (c_lo, c_hi) = c.task_data_kb, c.task_cycles
     lam, mu = c.offload_ratio, c.output_ratio
     floats = [c.max_step_m, c.area_m, c.min_separation_m, c.coverage_radius_m,
@@ -167,8 +167,8 @@ def kernel_params(cfg: EnvConfig, bs_xy: tuple[float, float],
               1.0 - lam, mu * lam, lam, d_lo * KB_BITS, (d_hi - d_lo) * KB_BITS, c_lo,
               c_hi - c_lo, c.obs_aoi_scale_slots, hop1_rate_ref(c), hop2_log_ref(c),
               0.5 * (c_lo + c_hi), 0.5 * (d_lo + d_hi) * KB_BITS, float(c.episode_slots),
-              -(1.0 / c.reward_scale_slots), c.collision_penalty, -c.shaping_scale,
-              c.shaping_gamma, 1e-12, 1e-30]
+              -(1.0 / c.reward_scale_slots), c.collision_penalty, 1e-12,
+              1e-30]
     return ints, floats
 
 

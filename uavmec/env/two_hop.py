@@ -19,7 +19,6 @@ from uavmec.env.action_sampler import ACTIONS, CounterStream
 from uavmec.env.cpu_kernel import CpuKernelSlot
 from uavmec.env.config import FINISH_TOL, KB_BITS, ConfigError, EnvConfig
 from uavmec.env.observations import backlogs, bs_observation, global_state, uav_observation
-from uavmec.env.shaping import shaping_reward
 from uavmec.env.state import (STAGE_BS_COMPUTE, STAGE_FORWARD, STAGE_UAV_COMPUTE, STAGE_UPLOAD,
                               EnvState)
 from uavmec.physics import (allocate_subcarriers, bs_cpu_shares, channel_gain, fifo_service,
@@ -598,14 +597,7 @@ class TwoHopAoIEnv(EnvBase):
         state, info = self.simulate_slot(s, uav_a, bs_a, randomness)
         reuse = {"hop1_bits": info.pop("_hop1_bits"), "covered": info.pop("_covered")}
         flat = self.observe_tensors(state, info, reward=True, reuse=reuse)
-        c = self.cfg
-        if c.shaping != "none":
-            f = shaping_reward(s.uav_xy, s.dev_xy, state.uav_xy, state.dev_xy,
-                               scale=c.shaping_scale, radius_m=c.coverage_radius_m,
-                               gamma=c.shaping_gamma)
-            flat["uav.reward"] = flat["uav.reward"] + f[..., None, None]
-            flat["bs.reward"] = flat["bs.reward"] + f[..., None, None]
-        flat["truncated"] = (state.t >= c.episode_slots).unsqueeze(-1)
+        flat["truncated"] = (state.t >= self.cfg.episode_slots).unsqueeze(-1)
         return state, info, flat
 
     @staticmethod

@@ -52,8 +52,16 @@ ADDED_OPTIONS: dict[str, Any] = {
 }
 """Options added after key version 1, each with the value that reproduces the code before it."""
 
-REMOVED_OPTIONS: dict[str, Any] = {}
-"""Options removed since key version 1, each with the value the code now always behaves as."""
+REMOVED_OPTIONS: dict[str, Any] = {
+    # dotted path: the value the code now always behaves as — removed in
+    # issue 24: the reward shaping left the env for a transform of the training env
+    # (learning.shaping, uavmec/env/shaping.py); the env itself never shapes
+    "env.shaping": "none",
+    "env.shaping_scale": 1.0,
+    "env.shaping_gamma": 0.99,
+}
+"""Options removed since key version 1, each with the value the code now always behaves as
+(:data:`KEY_SCHEMA` still names them: they were options at the key version)."""
 
 KEY_SCHEMA: dict[str, frozenset[str]] = {
     # version 1 (heuristic runs): their bare {"name": ...}

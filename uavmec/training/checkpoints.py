@@ -21,7 +21,8 @@ __all__ = ["checkpoint_file", "load_checkpoint", "check_resume", "restore_learne
            "LEARNER_ENV_KEYS"]
 
 LEARNER_ENV_KEYS = ("uav_reward", "shaping", "shaping_scale")
-"""Algo keys that act on the training env, not on the learner (``training_env_config``)."""
+"""Algo keys that act on the training env, not on the learner: its reward
+(``training_env_config``) and its reward-shaping transform (``learning_env``)."""
 
 
 def checkpoint_file(path: str | os.PathLike) -> Path:
@@ -78,14 +79,16 @@ def restore_learner(cfg: Mapping[str, Any], state: Mapping[str, Any] | None, *,
     networks, τ and seed), so its deterministic policy is the trained one; with
     ``state=None`` it is the run's untrained learner (its initialisation).
     """
-    from uavmec.env.config import EnvConfig
+    from uavmec.env.config import REMOVED_KEYS, EnvConfig
     from uavmec.training.learner import make_learner
 
     algo = dict(cfg["algo"])
     name = algo.pop("name")
     for key in LEARNER_ENV_KEYS:
         algo.pop(key, None)
-    env_cfg = EnvConfig.from_dict(cfg["env"])
+    # the env without an older checkpoint's shaping keys (its training env held the
+    # shaping its algo node states, now a transform of the training env only)
+    env_cfg = EnvConfig.from_dict({k: v for k, v in cfg["env"].items() if k not in REMOVED_KEYS})
     profile = cfg["profile"]
     try:
         learner = make_learner(name, env_cfg, net=dict(profile["net"]), tau=float(profile["tau"]),

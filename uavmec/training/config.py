@@ -41,8 +41,7 @@ CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 @dataclass
 class LearningConfig:
     """SPEC §10b learning options (``conf/learning/*.yaml``; meanings in
-    ``docs/configuration.md``). ``env`` for ``uav_reward``, ``shaping`` or ``shaping_scale``
-    means: as the env config says."""
+    ``docs/configuration.md``). ``env`` for ``uav_reward`` means: as the env config says."""
 
     name: str
     uav_reward: str
@@ -65,8 +64,8 @@ class LearningConfig:
     score_centring: bool
     prefill_greedy: int
     prefill_random: int
-    shaping: str
-    shaping_scale: Any    # "env" or a number
+    shaping: str          # none | coverage: the training env's reward-shaping transform
+    shaping_scale: float
     use_local_critics: bool   # FRL only
     federation_init: str      # FRL only
 
@@ -120,7 +119,8 @@ LEARNING_KEYS = tuple(f.name for f in dataclasses.fields(LearningConfig) if f.na
 FRL_LEARNING_KEYS = ("use_local_critics", "federation_init")
 """Learning options of FRL's structure: FRL's ``learning_keys`` (not options of the others)."""
 ENV_SIDE_KEYS = ("uav_reward", "shaping", "shaping_scale")
-"""Learning options that act on the training env, not on the learner."""
+"""Learning options that act on the training env, not on the learner: its reward and its
+reward-shaping transform."""
 
 
 def register_algorithm(name: str, config: type | None = None, *, build: Any = None,

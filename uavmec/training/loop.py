@@ -15,6 +15,7 @@ writes the uninterrupted run's record bit for bit (docs/training.md).
 from __future__ import annotations
 
 import dataclasses
+import math
 import signal
 import time
 from dataclasses import dataclass
@@ -31,6 +32,7 @@ from torchrl.envs.transforms import MultiStepTransform
 from torchrl.modules import AdditiveGaussianModule
 
 from uavmec.env.config import EnvConfig
+from uavmec.env.shaping import SHAPINGS, with_shaping
 from uavmec.env.two_hop import TwoHopAoIEnv
 from uavmec.errors import UsageError
 from uavmec.io import atomic_torch_save, atomic_write_json
@@ -39,45 +41,63 @@ from uavmec.policies.prior import with_prior
 from uavmec.training.checkpoints import LEARNER_ENV_KEYS, check_resume
 from uavmec.training.diagnostics import rollout_diagnostics
 from uavmec.training.evaluation import evaluate_policy
-from uavmec.training.learner import _DEFAULTS, Learner, make_learner
+from uavmec.training.learner import Learner, make_learner
 from uavmec.training.preemption import DeferredSignals
 from uavmec.training.resume import (collector_state, load_collector_state, load_multistep_state,
                                     load_replay_state, load_rng_state, multistep_state,
                                     replay_state, rng_state)
 from uavmec.training.run_dirs import CHECKPOINT, run_config
 
-DEFAULT_GAMMA = float(_DEFAULTS["frl"]["gamma"])
-
 
 def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfig:
-    """The env the agents learn in: ``env_cfg`` with the run's ``uav_reward``, ``shaping``
-    and ``shaping_scale`` where those are not ``env`` (= as ``env_cfg`` says).
+    """The env the agents learn in: ``env_cfg`` with the run's ``uav_reward`` where that is
+    not ``env`` (= as ``env_cfg`` says).
 
     The UAV reward is the training signal of the UAV agents; the AoI metrics do not
     depend on it, so a learning track may pick it (``team``: the Voronoi reward rewards
-    shedding stale devices, see docs/notes/learning-study.md). Likewise ``shaping`` /
-    ``shaping_scale`` add potential-based shaping (:mod:`uavmec.env.shaping`) with the
-    learner's γ.
+    shedding stale devices, see docs/notes/learning-study.md). The reward shaping is no env
+    key but a transform of the training env (:func:`shaping_options`, :func:`learning_env`).
     """
-    def given(key: str) -> bool:
-        return algo.get(key) is not None and algo.get(key) != "env"
+    value = algo.get("uav_reward")
+    if value is None or value == "env":
+        return env_cfg
+    try:
+        return env_cfg.replace(uav_reward=str(value))
+    except ValueError as err:
+        raise UsageError(f"`learning.uav_reward`: {err}") from None
 
-    changes: dict[str, Any] = {}
-    if given("uav_reward"):
-        changes["uav_reward"] = str(algo["uav_reward"])
-    if given("shaping"):
-        changes["shaping"] = algo["shaping"]
-        changes["shaping_gamma"] = float(algo["gamma"] if algo.get("gamma") is not None
-                                         else DEFAULT_GAMMA)
-    if given("shaping_scale"):
-        changes["shaping_scale"] = algo["shaping_scale"]
-    for key, value in changes.items():
-        try:
-            env_cfg = env_cfg.replace(**{key: value})
-        except ValueError as err:
-            where = "gamma" if key == "shaping_gamma" else key
-            raise UsageError(f"`learning.{where}`: {err}") from None
-    return env_cfg
+
+SHAPING_DEFAULTS: dict[str, Any] = {"shaping": "none", "shaping_scale": 1.0}
+"""``shaping`` and ``shaping_scale`` of a run whose options leave them out (or null)."""
+
+
+def shaping_options(algo: Mapping[str, Any]) -> dict[str, Any]:
+    """The run's ``shaping`` and ``shaping_scale`` (learning options), resolved and checked:
+    :data:`SHAPING_DEFAULTS` where not given; a bad value is a :class:`UsageError` naming
+    ``learning.shaping`` or ``learning.shaping_scale``."""
+    out = {k: default if algo.get(k) is None else algo[k] for k, default in
+           SHAPING_DEFAULTS.items()}
+    if not isinstance(out["shaping"], str) or out["shaping"] not in SHAPINGS:
+        raise UsageError(f"`learning.shaping` must be one of {', '.join(SHAPINGS)}, "
+                         f"got {out['shaping']!r}")
+    scale = out["shaping_scale"]
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) \
+            or not math.isfinite(scale) or scale < 0:
+        raise UsageError(f"`learning.shaping_scale` must be a finite number ≥ 0, got {scale!r}")
+    out["shaping_scale"] = float(scale)
+    return out
+
+
+def learning_env(env_cfg: EnvConfig, prior: str, options: Mapping[str, Any], *, num_envs: int,
+                 seed: int, device: str) -> EnvBase:
+    """The batched env the agents learn from: :class:`TwoHopAoIEnv` with the learner's
+    ``prior`` (:func:`~uavmec.policies.prior.with_prior`) and the reward shaping of the run's
+    resolved ``options`` (:func:`run_options`; :func:`~uavmec.env.shaping.with_shaping`
+    with the run's γ). Evaluation uses the env without shaping."""
+    env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(num_envs,), seed=seed, device=device),
+                     prior)
+    return with_shaping(env, options["shaping"], scale=float(options["shaping_scale"]),
+                        gamma=float(options["gamma"]))
 
 
 def effective_options(algo: Mapping[str, Any], env_cfg: EnvConfig,
@@ -85,23 +105,24 @@ def effective_options(algo: Mapping[str, Any], env_cfg: EnvConfig,
     """:func:`run_options` of a run's merged ``algo`` and ``learning`` options
     (:func:`uavmec.training.config.options_of`) on the env it is evaluated in."""
     name, keywords = learner_keywords(algo)
-    return run_options(str(name), keywords, training_env_config(env_cfg, algo), profile)
+    return run_options(str(name), keywords, training_env_config(env_cfg, algo), profile,
+                       shaping=shaping_options(algo))
 
 
 def learner_keywords(algo: Mapping[str, Any]) -> tuple[str | None, dict[str, Any]]:
     """``(name, make_learner keywords)`` of a resolved algo config: the config without its
-    ``name`` and without the keys that configure the env (``LEARNER_ENV_KEYS``)."""
+    ``name`` and without the keys that are not the learner's (``LEARNER_ENV_KEYS``)."""
     keywords = {k: v for k, v in algo.items() if k not in LEARNER_ENV_KEYS}
     return keywords.pop("name", None), keywords
 
 
 def run_options(name: str, keywords: Mapping[str, Any], env_cfg: EnvConfig,
-                profile: "Profile") -> dict[str, Any]:
+                profile: "Profile", *, shaping: Mapping[str, Any]) -> dict[str, Any]:
     """Every option a training run ran with, resolved, as records and ``metrics.json``
     state it and run keys hash it: the algorithm's and learning options over the learner's
-    defaults (:data:`~uavmec.training.learner._DEFAULTS`), the profile's τ, and the training
-    env's reward and shaping (``uav_reward``, ``shaping``, ``shaping_scale``). Unknown keys
-    are kept here (the learner refuses them when it is built)."""
+    defaults (:data:`~uavmec.training.learner._DEFAULTS`), the profile's τ, the training
+    env's ``uav_reward`` and the reward shaping (``shaping``: :func:`shaping_options`).
+    Unknown keys are kept here (the learner refuses them when it is built)."""
     from uavmec.training.learner import _DEFAULTS
 
     hp = {**_DEFAULTS.get(name, {}), **{k: v for k, v in keywords.items()}}
@@ -110,7 +131,7 @@ def run_options(name: str, keywords: Mapping[str, Any], env_cfg: EnvConfig,
     hp["tau"] = float(profile.tau)
     if isinstance(hp.get("learn"), (tuple, list)):
         hp["learn"] = [str(x) for x in hp["learn"]]
-    env = {k: getattr(env_cfg, k) for k in LEARNER_ENV_KEYS}
+    env = {"uav_reward": env_cfg.uav_reward, **shaping_options(shaping)}
     return {"name": name, **dict(sorted({**hp, **env}.items()))}
 
 
@@ -198,12 +219,15 @@ def _to_replay(batch: TensorDictBase, multistep: MultiStepTransform | None
 
 
 def prefill_replay(buffer: TensorDictReplayBuffer, env_cfg: EnvConfig, learner: Learner,
-                   profile: Profile, *, seed: int, device: str = "cpu") -> int:
+                   profile: Profile, *, options: Mapping[str, Any], seed: int,
+                   device: str = "cpu") -> int:
     """Put ``learner.prefill[name]`` iterations of heuristic episodes into the replay (SPEC §10b).
 
     Each heuristic (``greedy``, ``random``) plays ``num_envs`` envs for
     ``iterations × steps_per_iter`` slots with the exploration noise at
-    ``sigma_init`` on top, on seeds of its own, through the same n-step transform.
+    ``sigma_init`` on top, on seeds of its own, in the env the agents learn from
+    (:func:`learning_env`: the shaping of the run's resolved ``options``), through the
+    same n-step transform.
     Returns the number of frames added.
     """
     added = 0
@@ -211,9 +235,8 @@ def prefill_replay(buffer: TensorDictReplayBuffer, env_cfg: EnvConfig, learner: 
         iters = int(learner.prefill.get(name, 0))
         if iters <= 0:
             continue
-        env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,),
-                                      seed=seed + 104_729 * (index + 1), device=device),
-                         learner.prior)
+        env = learning_env(env_cfg, learner.prior, options, num_envs=profile.num_envs,
+                           seed=seed + 104_729 * (index + 1), device=device)
         policy, _ = _explorer(env, make_heuristic(name, env_cfg, seed=seed + index), profile)
         with torch.no_grad():
             batch = env.rollout(iters * profile.steps_per_iter, policy,
@@ -307,6 +330,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     """
     run_dir = Path(run_dir)
     env_cfg = training_env_config(env_cfg, algo)
+    shaping = shaping_options(algo)
     run_cfg = run_config(env_cfg, algo, profile, seed=seed, eval_seed_offset=eval_seed_offset)
     name, algo = learner_keywords(algo)
     from uavmec.training.config import ALGORITHMS
@@ -322,7 +346,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     except ValueError as err:
         raise UsageError(f"algo/profile: {err}") from None
     torch.manual_seed(seed)
-    options = run_options(name, algo, env_cfg, profile)
+    options = run_options(name, algo, env_cfg, profile, shaping=shaping)
 
     history: dict[str, Any] = {"train_rewards": [], "eval": [], "losses": []}
     start_iter, frames, wall_before = 0, 0, 0.0
@@ -349,16 +373,16 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     eval_seed = seed + eval_seed_offset
     t0 = time.perf_counter()
     env_seed = seed
-    env = with_prior(TwoHopAoIEnv(env_cfg, batch_size=(profile.num_envs,), seed=env_seed,
-                                  device=device), learner.prior)
+    env = learning_env(env_cfg, learner.prior, options, num_envs=profile.num_envs,
+                       seed=env_seed, device=device)
     explore, noises = _explorer(env, learner.policy, profile)
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(profile.buffer_size, device=device),
                                     batch_size=profile.batch_size)
     multistep = make_multistep(learner)
     tracker = EpisodeTracker(profile.num_envs)
     if saved is None:  # a new run
-        prefill_frames = prefill_replay(buffer, env_cfg, learner, profile, seed=env_seed,
-                                        device=device)
+        prefill_frames = prefill_replay(buffer, env_cfg, learner, profile, options=options,
+                                        seed=env_seed, device=device)
     else:
         for noise, state in zip(noises, saved["noise"]):
             noise.load_state_dict(state)

@@ -45,28 +45,28 @@ constexpr int64_t STAGE_UPLOAD = 0, STAGE_UAV_COMPUTE = 1, STAGE_FORWARD = 2,
 // Scenario constants, in the order of uavmec.env.cpu_kernel.kernel_params.
 struct Params {
   int64_t M, K, L, F, noma_users, T;
-  bool fading, uav_compute, voronoi, shaping;
+  bool fading, uav_compute, voronoi;
   int64_t obs_code;  // the observations' dtype: 0 float32, 1 float16, 2 bfloat16
   float max_step, area, min_sep, coverage, alt2, beta0, dev_power, noise, hop1_bw, slot;
   float bs_x, bs_y, dz2, uav_power, hop2_bw, uav_cpu, bs_cpu, finish_tol;
   float one_minus_lam, mu_lam, lam, data_lo, data_span, cyc_lo, cyc_span;
   float aoi_scale, rate_ref, hop2_ref, mean_c, mean_d, T_f;
-  float neg_reward_scale, penalty, neg_shaping_scale, shaping_gamma, tiny_len, tiny_sum;
+  float neg_reward_scale, penalty, tiny_len, tiny_sum;
 
   Params(const std::vector<int64_t>& i, const std::vector<double>& f) {
-    TORCH_CHECK(i.size() == 11 && f.size() == 37, "uavmec slot kernel: bad parameter count");
+    TORCH_CHECK(i.size() == 10 && f.size() == 35, "uavmec slot kernel: bad parameter count");
     M = i[0]; K = i[1]; L = i[2]; F = i[3]; noma_users = i[4]; T = i[5];
-    fading = i[6] != 0; uav_compute = i[7] != 0; voronoi = i[8] != 0; shaping = i[9] != 0;
-    obs_code = i[10];
+    fading = i[6] != 0; uav_compute = i[7] != 0; voronoi = i[8] != 0;
+    obs_code = i[9];
     TORCH_CHECK(obs_code >= 0 && obs_code <= 2, "uavmec slot kernel: obs dtype code 0, 1 or 2");
     float* dst[] = {&max_step, &area, &min_sep, &coverage, &alt2, &beta0, &dev_power, &noise,
                     &hop1_bw, &slot, &bs_x, &bs_y, &dz2, &uav_power, &hop2_bw, &uav_cpu,
                     &bs_cpu, &finish_tol, &one_minus_lam, &mu_lam, &lam, &data_lo,
                     &data_span, &cyc_lo, &cyc_span, &aoi_scale, &rate_ref, &hop2_ref,
-                    &mean_c, &mean_d, &T_f, &neg_reward_scale, &penalty, &neg_shaping_scale,
-                    &shaping_gamma, &tiny_len, &tiny_sum};
+                    &mean_c, &mean_d, &T_f, &neg_reward_scale, &penalty, &tiny_len,
+                    &tiny_sum};
     constexpr size_t n_dst = sizeof(dst) / sizeof(dst[0]);
-    static_assert(n_dst == 37, "parameter list");
+    static_assert(n_dst == 35, "parameter list");
     for (size_t j = 0; j < n_dst; ++j) *dst[j] = static_cast<float>(f[j]);
   }
 };
@@ -574,10 +574,8 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
     prefetch(io.fade_u + n1 * ML, W * ML * f4);
     prefetch(io.task_u + n1 * 2 * K, W * 2 * K * f4);
     prefetch(io.dev_xy + n1 * 2 * K, W * 2 * K * f4);
-    prefetch(io.uav_xy + n1 * 2 * M, W * 2 * M * f4);
   }
   load_i64(io.t + n0, 1, nv, w.t.data(), w.tmp.data());
-  load_tile(io.uav_xy + n0 * 2 * M, 2 * M, nv, w.oxy.data());
   load_tile(io.o_uav_xy + n0 * 2 * M, 2 * M, nv, w.nxy.data());  // what pass 1 wrote
   load_tile(io.o_uav_vel + n0 * 2 * M, 2 * M, nv, w.vel.data());
   load_mask(io.collisions + n0 * M, M, nv, w.blocked.data(), w.tmp.data());
@@ -925,27 +923,10 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
     std::copy(vel, vel + 2 * M, u + 2 * M);
     std::copy(bo + K, bo + OB, u + 4 * M);
   }
-  // rewards (TwoHopAoIEnv.rewards) and the coverage shaping (env/shaping.py)
+  // rewards (TwoHopAoIEnv.rewards)
   V all_sum = v0, bs_sum = v0;
   for (int64_t k = 0; k < K; ++k) { all_sum += au[k]; bs_sum += ab[k]; }
   const V all_mean = all_sum / static_cast<float>(K);
-  V f = v0;
-  if (p.shaping) {
-    const V* oxy = w.oxy.data();
-    RowSum<V> before(w.sums.data()), after(before.buf + w.sum_len);
-    for (int64_t k = 0; k < K; ++k) {
-      V nb = vhnorm(oxy[0] - dxy[2 * k], oxy[1] - dxy[2 * k + 1]);
-      V na = dist1[k];
-      for (int64_t m = 1; m < M; ++m) {
-        nb = vmin(nb, vhnorm(oxy[2 * m] - dxy[2 * k], oxy[2 * m + 1] - dxy[2 * k + 1]));
-        na = vmin(na, dist1[m * K + k]);
-      }
-      before.add(nb); after.add(na);
-    }
-    const V phi_b = vs(p.neg_shaping_scale) * (before.sum() / static_cast<float>(K)) / p.coverage;
-    const V phi_a = vs(p.neg_shaping_scale) * (after.sum() / static_cast<float>(K)) / p.coverage;
-    f = vs(p.shaping_gamma) * phi_a - phi_b;
-  }
   V* ru = w.ru.data();
   if (p.voronoi) {
     V *own_sum = w.own_sum.data(), *count = w.count.data();
@@ -972,12 +953,7 @@ void block_envs(const Params& p, const Io& io, int64_t n0, int64_t nv, Lanes& w)
     for (int64_t m = 0; m < M; ++m)
       ru[m] = vs(p.neg_reward_scale) * all_mean - vs(p.penalty) * f01(w.blocked[m]);
   }
-  V rb = vs(p.neg_reward_scale) * (bs_sum / static_cast<float>(K));
-  if (p.shaping) {
-    for (int64_t m = 0; m < M; ++m) ru[m] = ru[m] + f;
-    rb = rb + f;
-  }
-  w.rb[0] = rb;
+  w.rb[0] = vs(p.neg_reward_scale) * (bs_sum / static_cast<float>(K));
   w.truncated[0] = next_slot >= is(static_cast<int32_t>(p.T));
 
 #if defined(UAVMEC_STOP) && UAVMEC_STOP == 6
