@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 PROFILE ?= quick
 TORCH_VERSION := 2.13.0
 
-.PHONY: setup test test-slow test-cluster train evaluate bench reproduce-figures figures check-records clean
+.PHONY: setup setup-benchmarl test test-benchmarl test-slow test-cluster train evaluate bench reproduce-figures figures check-records clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PY_BOOT) -m venv $(VENV)
@@ -16,8 +16,27 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# uavmec as a BenchMARL task (docs/guides/benchmarl.md) in its own venv: a copy of .venv
+# (the same torch, torchrl, tensordict; a minute instead of a fresh venv's seven) plus the
+# `benchmarl` extra (benchmarl 1.5.1, torchvision 0.28.0 = torch 2.13.0's). Run its tools
+# as `$(PY_BM) -m …`: the copied bin/ scripts still name .venv's python.
+VENV_BM  := .venv-benchmarl
+PY_BM    := $(VENV_BM)/bin/python
+STAMP_BM := $(VENV_BM)/.installed
+
+$(STAMP_BM): $(STAMP) pyproject.toml
+	rm -rf $(VENV_BM)
+	cp -a $(VENV) $(VENV_BM)
+	$(PY_BM) -m pip install -q -e ".[dev,benchmarl]"
+	@touch $(STAMP_BM)
+
+setup-benchmarl: $(STAMP_BM)
+
 test: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q
+
+test-benchmarl: $(STAMP_BM)
+	WANDB_MODE=disabled $(PY_BM) -m pytest -q tests/test_benchmarl.py
 
 test-slow: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q -m slow
