@@ -69,6 +69,37 @@ def test_example_scenario_is_what_the_sweep_app_runs() -> None:
     assert jobs[0].key != R.expand(["algo=greedy", "seed=0"])[0].key  # a run of its own
 
 
+# ----------------------------------------------------------------------------- a heuristic
+def test_example_heuristic_registers_once_and_runs_in_evaluate_and_the_sweep_app(tmp_path):
+    """``docs/examples/hover.py`` (docs/guides/add-an-algorithm.md): one registry entry makes
+    it a policy of ``make_heuristic`` and of the sweep app (its YAML on the search path); the
+    UAVs never move, and its BS AoI stays above the analytic lower bound."""
+    import torch
+    from hydra import compose
+
+    from uavmec import make_env, registry
+    from uavmec.policies import make_heuristic, register_heuristic
+
+    ex = load_example("hover")
+    assert registry.kind_of("hover") == "heuristic" and "hover" in registry.policy_names()
+    with pytest.raises(ValueError, match="already a learned"):
+        register_heuristic("frl", ex.HoverPolicy)  # one namespace for both kinds
+    cfg = EnvConfig(num_devices=4, num_uavs=2, episode_slots=12)
+    env = make_env(batch_size=(3,), seed=0, num_devices=4, num_uavs=2, episode_slots=12)
+    td = env.rollout(12, make_heuristic("hover", cfg), break_when_any_done=False)
+    pos = td.get(("next", "info", "uav_pos"))
+    assert torch.equal(pos, td.get(("info", "uav_pos"))[:, :1].expand_as(pos))
+    over = [f"hydra.searchpath=[file://{EXAMPLES / 'conf'}]", "algo=hover",
+            f"imports=[{EXAMPLES / 'hover.py'}]", "env.num_devices=4", "env.num_uavs=2",
+            "env.episode_slots=12", "profile=smoke", "profile.eval_episodes=2",
+            f"results_dir={tmp_path}", "seed=0"]
+    job = R.expand(over, exact=True)[0]
+    assert job.spec.policy == "hover" and not job.spec.learned
+    with R.compose_context():
+        out = R.run_job(compose("sweep", overrides=over))
+    assert out["status"] == "ran" and out["aoi_bs"] > lower_bound_bs_aoi(job.spec.env) > 0.0
+
+
 # ----------------------------------------------------------------------------- a figure
 def _records(jobs: list[R.Job]):
     """Synthetic records of every job, three seeds each: BS AoI falls with D, by policy."""

@@ -160,6 +160,12 @@ def test_record_validation_names_the_key():
             RunRecord.from_dict({**good, key: value})
     with pytest.raises(ValueError, match="typo"):
         RunRecord.from_dict({**good, "typo": 1})
+    # every registered policy is a valid algo: the built-in heuristics, greedy_obs among them
+    from uavmec import registry
+    from uavmec.policies import heuristics  # noqa: F401 (registers them)
+
+    for name in registry.policy_names():
+        assert RunRecord.from_dict({**good, "algo": name}).algo == name
 
 
 def test_filter_and_curves_by_hand():

@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+from uavmec import registry
 from uavmec.analysis.lower_bound import lower_bound_bs_aoi
 from uavmec.analysis.stats import MeanCI, get_path, group_by, mean_ci, sort_key
 from uavmec.env.config import EnvConfig
@@ -76,7 +77,8 @@ __all__ = [
 ]
 
 SCHEMA_VERSION = 1
-ALGOS = ("frl", "maddpg", "random", "greedy", "static")
+ALGOS = ("frl", "maddpg", "random", "greedy", "static", "greedy_obs")
+"""The built-in policies; a record may also name any policy of :mod:`uavmec.registry`."""
 POLICIES = ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static", "random")
 """Policy names of :func:`policy_of`, in table order (a prior other than greedy reads
 ``<algo>+<prior>-prior``)."""
@@ -157,8 +159,8 @@ class RunRecord:
         """Raise ValueError naming the first malformed field."""
         if self.schema_version != SCHEMA_VERSION:
             raise ValueError(f"schema_version: expected {SCHEMA_VERSION}, got {self.schema_version}")
-        if self.algo not in ALGOS and not is_learned(self.algo):
-            raise ValueError(f"algo: expected one of {ALGOS} or a registered algorithm, got "
+        if self.algo not in ALGOS and registry.kind_of(self.algo) is None:
+            raise ValueError(f"algo: expected one of {ALGOS} or a registered policy, got "
                              f"{self.algo!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed: expected an int, got {self.seed!r}")

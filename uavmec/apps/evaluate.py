@@ -28,7 +28,7 @@ from uavmec.cli import (CONF_DIR, UsageError, check_device, check_int, env_confi
                         print_last_line, refuse_bad_input, run_app)
 from uavmec.training.evaluation import evaluate_policy
 from uavmec.io import atomic_write_json
-from uavmec.policies import HEURISTICS, make_heuristic
+from uavmec.policies import HEURISTICS, make_heuristic  # HEURISTICS: the registry's heuristics
 from uavmec.provenance import provenance
 from uavmec.training.config import import_user_modules
 from uavmec.training.run_dirs import claim_run_dir, fresh_dir

@@ -19,6 +19,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torch import Tensor
 
+from uavmec import registry as _registry
 from uavmec.env.config import EnvConfig
 from uavmec.env.observations import (bs_observed_backlogs, uav_device_features,
                                      uav_observed_positions)
@@ -34,7 +35,12 @@ def priority_to_action(x: Tensor, dim: int | tuple[int, ...] = -1) -> Tensor:
     return torch.where(top > 0, 2.0 * x / top.clamp_min(1e-30) - 1.0, torch.full_like(x, -1.0))
 
 
-class _Heuristic(TensorDictModuleBase):
+class HeuristicPolicy(TensorDictModuleBase):
+    """The base of every heuristic: reads the env's ``("info", …)`` entries (``in_keys``),
+    writes its two action entries (``out_keys``) in [−1, 1]; ``forward(td)`` on any leading
+    batch shape. Subclass it and :func:`register_heuristic` the class (a new heuristic:
+    docs/guides/add-an-algorithm.md)."""
+
     in_keys: list = [("info", "aoi_bs"), ("info", "stage"), ("info", "dev_pos"),
                      ("info", "uav_pos"), ("info", "hop2_backlog_bits"),
                      ("info", "bs_backlog_cycles")]
@@ -72,7 +78,7 @@ class _Heuristic(TensorDictModuleBase):
         return torch.where(active.unsqueeze(-1), move, torch.zeros_like(move))
 
 
-class GreedyPolicy(_Heuristic):
+class GreedyPolicy(HeuristicPolicy):
     """Max-age-first at both hops (SPEC §11).
 
     Each UAV flies toward the device with the largest A^B among the stage-0
@@ -126,7 +132,7 @@ def assign_centres(uav_xy: Tensor, centres: Tensor) -> Tensor:
     return out
 
 
-class StaticPolicy(_Heuristic):
+class StaticPolicy(HeuristicPolicy):
     """UAVs fly to and hover at k-means centres of the devices; scores as greedy (SPEC §11)."""
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
@@ -143,7 +149,7 @@ class StaticPolicy(_Heuristic):
         return td
 
 
-class RandomPolicy(_Heuristic):
+class RandomPolicy(HeuristicPolicy):
     """Uniform actions in [−1, 1] from its own seeded generator."""
 
     def __init__(self, cfg: EnvConfig, *, seed: int = 0) -> None:
@@ -163,7 +169,7 @@ class RandomPolicy(_Heuristic):
         return td
 
 
-class ObservedGreedyPolicy(_Heuristic):
+class ObservedGreedyPolicy(HeuristicPolicy):
     """Greedy's observation-only twin: every agent reads its own observation only.
 
     UAV m finds, from its observation, the stage-0 devices whose nearest UAV it is
@@ -225,14 +231,28 @@ class ObservedStaticPolicy(ObservedGreedyPolicy):
         return td
 
 
-HEURISTICS = {"random": RandomPolicy, "greedy": GreedyPolicy, "static": StaticPolicy,
-              "greedy_obs": ObservedGreedyPolicy}
+def register_heuristic(name: str, cls: type, *, seeded: bool = False) -> None:
+    """Make ``cls`` (a :class:`HeuristicPolicy`) the heuristic ``name`` of the one policy
+    registry (:mod:`uavmec.registry`): ``make_heuristic``, ``python -m uavmec.evaluate
+    policy=<name>`` and, with a ``conf/algo/<name>.yaml`` holding ``name: <name>`` on the
+    search path, the sweeps (``algo=<name>``). ``seeded``: ``cls(cfg, seed=…)`` gets the
+    evaluation seed (a policy with its own randomness, as ``random``)."""
+    if not (isinstance(cls, type) and issubclass(cls, TensorDictModuleBase)):
+        raise TypeError(f"heuristic {name!r}: {cls!r} is not a TensorDictModuleBase class")
+    _registry.register_heuristic(name, cls, seeded=seeded)
 
 
-def make_heuristic(name: str, cfg: EnvConfig, *, seed: int = 0) -> _Heuristic:
-    """Build a heuristic by name; refuses unknown names listing the choices."""
-    if name not in HEURISTICS:
+for _name, _cls in (("random", RandomPolicy), ("greedy", GreedyPolicy), ("static", StaticPolicy),
+                    ("greedy_obs", ObservedGreedyPolicy)):
+    register_heuristic(_name, _cls, seeded=_cls is RandomPolicy)
+HEURISTICS = _registry.HEURISTICS
+"""The registered heuristics by name (the registry's: :mod:`uavmec.registry`)."""
+
+
+def make_heuristic(name: str, cfg: EnvConfig, *, seed: int = 0) -> HeuristicPolicy:
+    """Build a registered heuristic by name (``seed``: the evaluation seed, for a seeded
+    one); refuses unknown names listing the choices."""
+    entry = HEURISTICS.get(name)
+    if entry is None:
         raise ValueError(f"unknown policy `{name}`; choices: {', '.join(sorted(HEURISTICS))}")
-    if name == "random":
-        return RandomPolicy(cfg, seed=seed)
-    return HEURISTICS[name](cfg)
+    return entry.cls(cfg, seed=seed) if entry.seeded else entry.cls(cfg)

@@ -55,7 +55,8 @@ from uavmec.env.config import ConfigError, EnvConfig
 from uavmec.sweeps.keys import heuristic_payload, learned_payload, stable_section
 from uavmec.training import config as _schemas  # noqa: F401 (registers the config schemas)
 from uavmec.io import atomic_write_json, atomic_write_text, canonical
-from uavmec.policies.heuristics import HEURISTICS
+from uavmec import registry
+from uavmec.policies import heuristics as _heuristics  # noqa: F401 (registers the built-in heuristics)
 from uavmec.provenance import code_version, provenance
 
 __all__ = [
@@ -69,7 +70,9 @@ ROOT = Path(__file__).resolve().parents[2]
 """The repository root (the folder that holds ``conf/``)."""
 CONF_DIR = ROOT / "conf"
 LEARNED_ALGOS = ("frl", "maddpg")
-HEURISTIC_ALGOS = tuple(HEURISTICS)  # random, greedy, static, greedy_obs
+HEURISTIC_ALGOS = registry.heuristic_names()
+"""The built-in heuristics (random, greedy, static, greedy_obs); one a user registers is a
+sweep ``algo`` too (:func:`uavmec.registry.kind_of`)."""
 KEY_VERSION = 2
 """Of learned runs' keys: 2 hashes the resolved options (:mod:`uavmec.sweeps.keys`, where
 version 1's records are migrated); heuristic runs keep version 1's payload. Bumped when a
@@ -184,9 +187,9 @@ def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:
     if not isinstance(algo, dict) or "name" not in algo:
         raise UsageError("`algo` must be a config node with a `name`")
     name = algo["name"]
-    if not is_learned(name) and name not in HEURISTIC_ALGOS:
-        raise UsageError(f"`algo` must be a learned algorithm or one of "
-                         f"{', '.join(HEURISTIC_ALGOS)}; got `{name}`")
+    if registry.kind_of(name) is None:
+        raise UsageError(f"`algo` must be a registered policy, one of "
+                         f"{', '.join(registry.policy_names())}; got `{name}`")
     track = None
     if is_learned(name):
         from uavmec.training.config import options_of

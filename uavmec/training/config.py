@@ -31,6 +31,8 @@ from typing import Any, Mapping, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
+from uavmec import registry as _registry
+
 __all__ = ["LearningConfig", "MADDPGConfig", "FRLConfig", "ALGORITHMS", "AlgorithmEntry",
            "register_algorithm", "is_learned", "import_user_modules", "LEARNING_KEYS", "FRL_LEARNING_KEYS", "ENV_SIDE_KEYS",
            "options_of", "yaml_values", "CONF_DIR"]
@@ -111,8 +113,9 @@ class AlgorithmEntry:
     every other algorithm's runs leave them out (:func:`options_of`)."""
 
 
-ALGORITHMS: dict[str, AlgorithmEntry] = {}
-"""The learned algorithms by name (the registry: :func:`register_algorithm`)."""
+ALGORITHMS: dict[str, AlgorithmEntry] = _registry.ALGORITHMS
+"""The learned algorithms by name: the one policy registry's (:mod:`uavmec.registry`), filled by
+:func:`register_algorithm`."""
 
 LEARNING_KEYS = tuple(f.name for f in dataclasses.fields(LearningConfig) if f.name != "name")
 """The learning options (keys of ``conf/learning/*.yaml`` but ``name``)."""
@@ -149,7 +152,7 @@ def register_algorithm(name: str, config: type | None = None, *, build: Any = No
         build=build if build is not None else (old.build if old else None),
         learning_keys=learning_keys if learning_keys is not None else (
             old.learning_keys if old else ()))
-    ALGORITHMS[name] = entry
+    _registry.add_algorithm(name, entry)  # refuses a heuristic's name
     if config is not None:
         ConfigStore.instance().store(group="algo", name=f"{name}_schema", node=config)
 
@@ -183,8 +186,8 @@ def import_user_modules(paths: Any) -> list[str]:
 
 
 def is_learned(name: str) -> bool:
-    """Whether ``name`` is a registered learned algorithm."""
-    return name in ALGORITHMS
+    """Whether ``name`` is a registered learned algorithm (:func:`uavmec.registry.kind_of`)."""
+    return _registry.kind_of(name) == "learned"
 
 
 ConfigStore.instance().store(group="learning", name="schema", node=LearningConfig,
