@@ -1,5 +1,6 @@
 """uavmec as a BenchMARL task (:mod:`uavmec.benchmarl`; needs the ``benchmarl`` extra, so these
-run in their own venv: ``make test-benchmarl``; skipped where BenchMARL is not installed).
+run in their own venv: ``make test-benchmarl``; skipped where BenchMARL is not installed,
+where the one test that runs checks that the import names the extra).
 
 * the compatibility layer patches exactly what the installed torchrl lacks, and the values it
   renames reach the loss;
@@ -23,16 +24,18 @@ from pathlib import Path
 
 import pytest
 
-if importlib.util.find_spec("benchmarl") is None:
-    pytest.skip("BenchMARL is not installed (the `benchmarl` extra: make test-benchmarl)",
-                allow_module_level=True)
+import torch
 
-import torch  # noqa: E402
+from uavmec.env.config import ConfigError, EnvConfig
+from uavmec.policies import make_heuristic
+from uavmec.training.evaluation import evaluate_policy
 
-import uavmec.benchmarl as ub  # noqa: E402
-from uavmec.env.config import ConfigError, EnvConfig  # noqa: E402
-from uavmec.policies import make_heuristic  # noqa: E402
-from uavmec.training.evaluation import evaluate_policy  # noqa: E402
+HAS_BENCHMARL = importlib.util.find_spec("benchmarl") is not None
+needs_benchmarl = pytest.mark.skipif(
+    not HAS_BENCHMARL, reason="BenchMARL is not installed (the `benchmarl` extra: "
+                              "make test-benchmarl)")
+if HAS_BENCHMARL:
+    import uavmec.benchmarl as ub
 
 SMOKE = {"num_uavs": 2, "num_devices": 4, "noma_users": 1, "episode_slots": 20}
 """A smoke scenario: 2 UAVs, 4 devices, 20-slot episodes."""
@@ -64,7 +67,16 @@ def _tiny_mlp():
     return model
 
 
+def test_without_benchmarl_the_import_names_the_extra():
+    """In the main venv (no BenchMARL) ``import uavmec.benchmarl`` says what to install."""
+    if HAS_BENCHMARL:
+        pytest.skip("BenchMARL is installed")
+    with pytest.raises(ImportError, match=r'pip install -e "\.\[benchmarl\]"'):
+        import uavmec.benchmarl  # noqa: F401
+
+
 # ------------------------------------------------------------------ compatibility layer
+@needs_benchmarl
 def test_compat_patches_only_what_torchrl_lacks():
     import torchrl
     import torchrl.collectors as collectors
@@ -83,6 +95,7 @@ def test_compat_patches_only_what_torchrl_lacks():
 
 
 # ------------------------------------------------------------------------- the task
+@needs_benchmarl
 def test_every_env_config_key_is_a_task_option_of_every_scenario():
     assert [m.name.lower() for m in ub.UavmecTask] == list(ub.SCENARIOS)
     keys = {f.name for f in __import__("dataclasses").fields(EnvConfig)}
@@ -100,6 +113,7 @@ def test_every_env_config_key_is_a_task_option_of_every_scenario():
         ub.UavmecTask.PAPER.get_task({"noma_users": 9}).env_config()
 
 
+@needs_benchmarl
 def test_task_specs_are_the_envs_with_the_state_as_state_spec():
     from benchmarl.environments import task_config_registry
 
@@ -121,6 +135,7 @@ def test_task_specs_are_the_envs_with_the_state_as_state_spec():
 
 
 # ------------------------------------------------- evaluation on the project's episodes
+@needs_benchmarl
 def test_random_on_the_project_episodes_equals_uavmec_evaluate(tmp_path):
     """The same policy on the same episodes: the task's evaluation and ``uavmec.evaluate``."""
     from hydra.core.global_hydra import GlobalHydra
@@ -149,6 +164,7 @@ def test_random_on_the_project_episodes_equals_uavmec_evaluate(tmp_path):
 
 
 # ----------------------------------------------------------- one BenchMARL iteration
+@needs_benchmarl
 def test_one_mappo_iteration_from_python_logs_aoi_on_the_project_episodes(tmp_path):
     from benchmarl.algorithms import MappoConfig
     from benchmarl.experiment import Experiment
@@ -206,6 +222,7 @@ CLI_SMOKE = [*(f"task.{k}={v}" for k, v in SMOKE.items()), "experiment.max_n_fra
              "model.num_cells=[16,16]", "critic_model.num_cells=[16,16]"]
 
 
+@needs_benchmarl
 def test_one_maddpg_iteration_through_the_command(tmp_path):
     code, out, err = _run_cli(["algorithm=maddpg", "task=uavmec/ofdma", "seed=2", *CLI_SMOKE],
                               tmp_path)
@@ -225,6 +242,7 @@ def test_one_maddpg_iteration_through_the_command(tmp_path):
     assert 0.0 < last["aoi_bs"] < 20.0 + 1  # at most the episode length (plus the first slot)
 
 
+@needs_benchmarl
 @pytest.mark.parametrize(("args", "needle"), [
     (["algorithm=qmix"], "`algorithm`"),
     (["algorithm=mappo", "task.num_devices=0"], "`task.num_devices`"),

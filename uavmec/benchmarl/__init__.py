@@ -13,10 +13,10 @@ masac, isac), any scenario, any ``EnvConfig`` key::
 
 From Python::
 
+    from uavmec.benchmarl import AoIEvaluation, UavmecTask  # before BenchMARL: compat
     from benchmarl.algorithms import MappoConfig
     from benchmarl.experiment import Experiment, ExperimentConfig
     from benchmarl.models import MlpConfig
-    from uavmec.benchmarl import AoIEvaluation, UavmecTask
 
     task = UavmecTask.PAPER.get_task()
     task.config["num_devices"] = 9
