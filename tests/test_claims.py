@@ -155,6 +155,24 @@ def test_learner_claims_keep_fresh_seeds_apart_from_tuning_seeds():
     assert rows[1].effect.effect == pytest.approx(-0.1, abs=1e-3)
 
 
+def test_learner_claims_of_another_track_are_their_own_rows():
+    """Runs of ``learning=paper`` at the quick profile (``frl[paper]``) are compared with each
+    other, apart from the profile's own track, and flagged where both failed (≥ 0.9× random)."""
+    def tracked(algo, seed, aoi_bs):
+        return make_record(algo=algo, seed=seed, cfg=EnvConfig(), aoi_uav=aoi_bs / 2,
+                           aoi_bs=aoi_bs, extra={"eval_seed": seed + 1_000_003,
+                                                 "learning": "paper", "profile": "quick"})
+    recs = []
+    for s, d in enumerate((0.0, 0.5, -0.5)):
+        recs += [tracked("frl", 100 + s, 20.0 + d), tracked("maddpg", 100 + s, 25.0 + d),
+                 rec("random", 100 + s, 21.0)]
+    rows = {r.claim: r for r in learner_claims(recs)}
+    row = rows["FRL [paper] vs MADDPG [paper]"]
+    assert row.setting == "default scenario, fresh seeds 100–102" and row.verdict == "agrees"
+    assert "frl[paper]" in row.failed and "maddpg[paper]" in row.failed
+    assert "FRL vs MADDPG" not in rows
+
+
 def test_magnitude_verdicts_by_hand():
     """FRL 20 % ± 2 % better than MADDPG: the direction agrees, the paper's 38 % is outside
     the interval (refuted); 36–40 % better: consistent. UAV compute 28 % better at K = 24:

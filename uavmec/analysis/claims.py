@@ -443,7 +443,8 @@ def learner_claims(records: Sequence[RunRecord], *,
     pairs = [("frl", "maddpg", "FRL ≈ 38 % better than MADDPG"),
              ("frl+prior", "maddpg+prior",
               "FRL ≈ 38 % better than MADDPG (both on the greedy prior)")]
-    tracks = sorted({p.split("[", 1)[1] for p in {r.policy for r in records} if "[" in p})
+    tracks = sorted({p.split("[", 1)[1].rstrip("]") for p in {r.policy for r in records}
+                     if "[" in p})
     for t in tracks:  # another learning track than the profile's (policy labels ``frl[paper]``)
         pairs += [(f"{a}[{t}]", f"{b}[{t}]", f"{paper} (learning={t})") for a, b, paper in pairs[:2]]
     label = {"frl": "FRL", "maddpg": "MADDPG", "frl+prior": "FRL+prior",
