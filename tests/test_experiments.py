@@ -327,8 +327,11 @@ def test_tiny_joblib_multirun_is_aggregated(tmp_path):
 # ----------------------------------------------------------------------------- figures
 def synthetic(job: R.Job) -> RunRecord:
     s, e = job.spec, job.spec.env
+    name, _, track = s.policy.partition("[")  # frl[paper]: another track, worse
+    name, _, ablated = name.partition("/")  # frl/no_local_critics: one part removed, worse
     base = {"frl": 6.0, "maddpg": 8.0, "frl+prior": 5.5, "maddpg+prior": 7.5, "greedy": 10.0,
-            "static": 11.0, "random": 25.0}[s.policy]
+            "static": 11.0, "random": 25.0, "greedy_obs": 10.0}[name] \
+        + (12.0 if track else 0.0) + (0.5 if ablated else 0.0)
     aoi = base + 0.3 * e.num_devices - 0.5 * e.hop1_subcarriers - 0.4 * e.hop2_subcarriers \
         + (1.0 if e.noma_users == 1 else 0.0) + (0.5 if not e.uav_compute else 0.0) + 0.2 * s.seed
     kw = {}
