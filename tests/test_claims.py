@@ -40,10 +40,18 @@ def rec(algo, seed, aoi_bs, *, prior=None, **env):
 def claim_rows(page: str) -> list[list[str]]:
     """The cells of every claim row of a results page (the tables under ``## Claims``)."""
     section = page.split("## Claims", 1)[1].split("\n## ", 1)[0]
-    rows = []
+    rows, header, pair = [], [], ""
     for line in section.splitlines():
-        if line.startswith("| ") and not line.startswith("| policy |"):
-            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("**"):  # **claim** (a vs b) — paper: …, or **a vs b** — paper: …
+            name, _, rest = line[2:].partition("**")
+            pair = rest.split(" — ")[0].strip(" ()") or name
+        elif line.startswith("| policy |"):
+            header = cells
+        elif line.startswith("| "):
+            if "a vs b" not in header:  # one comparison per table: named above it, not a column
+                cells.insert(2, pair)
+            rows.append(cells)
     return rows
 
 

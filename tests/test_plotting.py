@@ -148,17 +148,19 @@ def test_results_markdown_states_claims_with_verdicts(small, tmp_path):
     text = path.read_text()
     # FRL vs MADDPG, default scenario, seeds 0, 1: 1 − 6/10 = 0.4, 1 − 8/12 = 1/3; mean 0.3667,
     # s = 0.0471, half-width 12.706 · s / √2 = 0.4235: [−5.7, +79.0] %, inconclusive
-    assert ("| learned | default scenario | FRL vs MADDPG | 2 paired | 7.00 | 11.00 | +36.7 % | "
+    assert ("| learned | default scenario, tuning seeds 0–1 | 2 paired | 7.00 | 11.00 | +36.7 % | "
             "[-5.7, +79.0] % |") in text
     # UAV compute vs relay-only at K = 15: 1 − 6/9, 1 − 8/11: mean 0.3030, [−8.2, +68.8] %
-    assert ("| frl | K = 15 | UAV compute vs relay-only | 2 paired | 7.00 | 10.00 | +30.3 % | "
+    assert ("| frl | K = 15 | 2 paired | 7.00 | 10.00 | +30.3 % | "
             "[-8.2, +68.8] %") in text
     # K = 9 has one seed: an effect, no interval, no verdict
-    assert ("| frl | K = 9 | UAV compute vs relay-only | 1 paired | 5.00 | 4.00 | -25.0 % | n/a | "
+    assert ("| frl | K = 9 | 1 paired | 5.00 | 4.00 | -25.0 % | n/a | "
             "n/a | **needs ≥ 2 seeds** |") in text
     # PD-NOMA vs OFDMA: 1 − 6/8, 1 − 8/10: mean 0.225, [−9.3, +54.3] %
-    assert ("| frl | default scenario | PD-NOMA vs OFDMA | 2 paired | 7.00 | 9.00 | +22.5 % | "
+    assert ("| frl | default scenario | 2 paired | 7.00 | 9.00 | +22.5 % | "
             "[-9.3, +54.3] %") in text
+    # one comparison per table: named in the claim's heading, not in a column of every row
+    assert "| a vs b |" not in text and "FRL vs MADDPG |" not in text
     for want in ("FRL ≈ 38 % better", "UAV compute ≈ 28 % better at high load",
                  "relay-only better below ≈ 16 devices", "NOMA better", "### Model claims",
                  "### Learner claims", "frl: 8, maddpg: 2, greedy: 1",

@@ -525,12 +525,16 @@ def claims_markdown(rows: Sequence[ClaimRow]) -> str:
         for c in claims:
             sub = [r for r in mine if r.claim == c]
             paper = CLAIM_TEXT.get(c) or "; ".join(dict.fromkeys(r.paper for r in sub))
-            lines += [f"**{c}** — paper: {paper}.", ""]
+            pairs = list(dict.fromkeys(f"{r.a} vs {r.b}" for r in sub))
+            # one comparison in the whole table: named once, above it, not in every row
+            named = "" if len(pairs) > 1 or pairs[0] in c else f" ({pairs[0]})"
+            lines += [f"**{c}**{named} — paper: {paper}.", ""]
             # the paper / magnitude columns only where the paper gives a number
             width = len(HEADER) if any(r.magnitude != "–" for r in sub) else len(HEADER) - 2
-            align = "|---|---|---|---:|---:|---:|---:|---|---:|---|---:|---|"
-            lines += ["| " + " | ".join(HEADER[:width]) + " |",
-                      "|" + "|".join(align.strip("|").split("|")[:width]) + "|"]
-            lines += ["| " + " | ".join(_cells(r)[:width]) + " |" for r in sub]
+            keep = [i for i in range(width) if not (i == 2 and len(pairs) == 1)]
+            align = "|---|---|---|---:|---:|---:|---:|---|---:|---|---:|---|".strip("|").split("|")
+            lines += ["| " + " | ".join(HEADER[i] for i in keep) + " |",
+                      "|" + "|".join(align[i] for i in keep) + "|"]
+            lines += ["| " + " | ".join(_cells(r)[i] for i in keep) + " |" for r in sub]
             lines.append("")
     return "\n".join(lines).rstrip() + "\n"
