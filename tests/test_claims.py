@@ -43,14 +43,19 @@ def claim_rows(page: str) -> list[list[str]]:
     rows, header, pair = [], [], ""
     for line in section.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if line.startswith("**"):  # **claim** (a vs b) — paper: …, or **a vs b** — paper: …
+        if line.startswith("**"):  # **claim** (a vs b; 3 paired seeds) — paper: …
             name, _, rest = line[2:].partition("**")
-            pair = rest.split(" — ")[0].strip(" ()") or name
+            named = [v for v in rest.split(" — ")[0].strip(" ()").split("; ") if v]
+            seeds = [v.removesuffix(" seeds") for v in named if v.endswith(" seeds")]
+            pair = next((v for v in named if not v.endswith(" seeds")), name)
         elif line.startswith("| policy |"):
             header = cells
         elif line.startswith("| "):
-            if "a vs b" not in header:  # one comparison per table: named above it, not a column
+            # what the whole table shares is named above it, not a column: put it back
+            if "a vs b" not in header:
                 cells.insert(2, pair)
+            if "seeds" not in header:
+                cells.insert(3, seeds[0])
             rows.append(cells)
     return rows
 
@@ -281,10 +286,11 @@ def test_results_page_from_real_tiny_records(tmp_path):
     for policy in ("greedy", "static"):
         assert any(r[0] == policy and r[2] == "PD-NOMA vs OFDMA" for r in rows)
     # the reference table puts every policy side by side, with ratios to random and greedy
-    table = page.split("### Results", 1)[1]
+    table = page.split("### Results", 1)[1].split("\n### ", 1)[0]
+    assert "Every row over 2 seeds." in table  # the seed count they share, said once
     for policy in ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static"):
-        assert f"\n| {policy} | 2 |" in table, policy
-    assert "| greedy | 2 |" in table and "| 1.00 ± 0.00 |" in table  # greedy / greedy
+        assert f"\n| {policy} | " in table, policy
+    assert "| 1.00 ± 0.00 |" in table  # greedy / greedy
 
 
 @pytest.mark.slow

@@ -134,9 +134,9 @@ def test_results_table_by_hand(small):
     md = F.fig7_tables(small, actor_presets={"quick": (64,)})
     assert "default configuration" in md
     # frl: BS [6, 8] → 7.00 ± 12.71, UAV [3, 5] → 4.00 ± 12.71; greedy has one seed
-    assert "| frl | 2 | 4.00 ± 12.71 | 7.00 ± 12.71 | 6.83 | 1.02 |" in md
-    assert "| maddpg | 2 | 5.00 ± 12.71 | 11.00 ± 12.71 | 6.83 | 1.61 |" in md
-    assert "| greedy | 1 | 7.00 ± n/a | 14.00 ± n/a | 6.83 | 2.05 |" in md
+    assert "| frl | 2 | 4.00 ± 12.71 | 7.00 ± 12.71 | 6.83 | – |" in md
+    assert "| maddpg | 2 | 5.00 ± 12.71 | 11.00 ± 12.71 | 6.83 | – |" in md
+    assert "| greedy | 1 | 7.00 ± n/a | 14.00 ± n/a | 6.83 | – |" in md
     assert md.index("| frl |") < md.index("| maddpg |") < md.index("| greedy |")
     assert "| quick | 64 | 10,134 | 30,720 | 972,864 |" in md
 
@@ -148,7 +148,7 @@ def test_results_markdown_states_claims_with_verdicts(small, tmp_path):
     text = path.read_text()
     # FRL vs MADDPG, default scenario, seeds 0, 1: 1 − 6/10 = 0.4, 1 − 8/12 = 1/3; mean 0.3667,
     # s = 0.0471, half-width 12.706 · s / √2 = 0.4235: [−5.7, +79.0] %, inconclusive
-    assert ("| learned | default scenario, tuning seeds 0–1 | 2 paired | 7.00 | 11.00 | +36.7 % | "
+    assert ("| learned | default scenario, tuning seeds 0–1 | 7.00 | 11.00 | +36.7 % | "
             "[-5.7, +79.0] % |") in text
     # UAV compute vs relay-only at K = 15: 1 − 6/9, 1 − 8/11: mean 0.3030, [−8.2, +68.8] %
     assert ("| frl | K = 15 | 2 paired | 7.00 | 10.00 | +30.3 % | "
@@ -157,7 +157,7 @@ def test_results_markdown_states_claims_with_verdicts(small, tmp_path):
     assert ("| frl | K = 9 | 1 paired | 5.00 | 4.00 | -25.0 % | n/a | "
             "n/a | **needs ≥ 2 seeds** |") in text
     # PD-NOMA vs OFDMA: 1 − 6/8, 1 − 8/10: mean 0.225, [−9.3, +54.3] %
-    assert ("| frl | default scenario | 2 paired | 7.00 | 9.00 | +22.5 % | "
+    assert ("| frl | default scenario | 7.00 | 9.00 | +22.5 % | "
             "[-9.3, +54.3] %") in text
     # one comparison per table: named in the claim's heading, not in a column of every row
     assert "| a vs b |" not in text and "FRL vs MADDPG |" not in text

@@ -525,16 +525,21 @@ def claims_markdown(rows: Sequence[ClaimRow]) -> str:
         for c in claims:
             sub = [r for r in mine if r.claim == c]
             paper = CLAIM_TEXT.get(c) or "; ".join(dict.fromkeys(r.paper for r in sub))
-            pairs = list(dict.fromkeys(f"{r.a} vs {r.b}" for r in sub))
-            # one comparison in the whole table: named once, above it, not in every row
-            named = "" if len(pairs) > 1 or pairs[0] in c else f" ({pairs[0]})"
-            lines += [f"**{c}**{named} — paper: {paper}.", ""]
             # the paper / magnitude columns only where the paper gives a number
             width = len(HEADER) if any(r.magnitude != "–" for r in sub) else len(HEADER) - 2
-            keep = [i for i in range(width) if not (i == 2 and len(pairs) == 1)]
+            cells = [_cells(r) for r in sub]
+            # a comparison or a seed count the whole table shares: named once, above it
+            pair, seeds = ({row[i] for row in cells} for i in (2, 3))
+            hoist = {i for i, v in ((2, pair), (3, seeds)) if len(v) == 1 and "–" not in v}
+            named = [v for i, v in ((2, pair), (3, seeds)) if i in hoist
+                     and not (i == 2 and next(iter(v)) in c)]
+            named = [next(iter(v)) + (" seeds" if v is seeds else "") for v in named]
+            lines += [f"**{c}**" + (f" ({'; '.join(named)})" if named else "")
+                      + f" — paper: {paper}.", ""]
+            keep = [i for i in range(width) if i not in hoist]
             align = "|---|---|---|---:|---:|---:|---:|---|---:|---|---:|---|".strip("|").split("|")
             lines += ["| " + " | ".join(HEADER[i] for i in keep) + " |",
                       "|" + "|".join(align[i] for i in keep) + "|"]
-            lines += ["| " + " | ".join(_cells(r)[i] for i in keep) + " |" for r in sub]
+            lines += ["| " + " | ".join(row[i] for i in keep) + " |" for row in cells]
             lines.append("")
     return "\n".join(lines).rstrip() + "\n"

@@ -586,17 +586,21 @@ def _ratio_cells(recs: Sequence[RunRecord], by: Sequence[str], key: tuple,
 def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = ("policy",),
                            where: Mapping[str, Any] | None = None,
                            references: Sequence[str] = ("random", "greedy")) -> str:
-    """Markdown table: per group of ``by``, seeds, AoI at UAVs and BS (mean ± 95 % CI),
-    the lower bound, BS AoI / bound, and BS AoI / each reference policy's on the same
-    seeds (mean ± CI of the per-seed ratios)."""
+    """Markdown table: per group of ``by``, seeds (a line above the table where every row
+    has the same count), AoI at UAVs and BS (mean ± 95 % CI),
+    the lower bound (:mod:`uavmec.analysis.bound`), and BS AoI / each reference policy's on
+    the same seeds (mean ± CI of the per-seed ratios)."""
     recs = _select(records, where)
-    header = [*by, "seeds", "AoI UAV (slots)", "AoI BS (slots)", "BS bound", "BS / bound",
-              *(f"BS / {r}" for r in references)]
-    lines = ["| " + " | ".join(header) + " |",
-             "|" + "---|" * len(by) + "---:|" * (5 + len(references))]
     uav = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_uav")}
     bs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_bs")}
     lbs = {g.key: g.ci for g in group_by(recs, by=by, value="lower_bound_bs")}
+    counts = {ci.n for ci in bs.values()}
+    one_n = len(counts) == 1  # every row over the same number of seeds: said once, above
+    header = [*by, *([] if one_n else ["seeds"]), "AoI UAV (slots)", "AoI BS (slots)",
+              "BS bound", *(f"BS / {r}" for r in references)]
+    lines = ([f"Every row over {next(iter(counts))} seeds.", ""] if one_n else []) + [
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(by) + "---:|" * (3 + (not one_n) + len(references))]
     order = {a: i for i, a in enumerate(POLICIES)}
 
     def row_order(key: tuple) -> tuple:
@@ -604,9 +608,9 @@ def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = 
 
     for key in sorted(bs, key=row_order):
         lb = lbs.get(key)
-        cells = [str(v) for v in key] + [str(bs[key].n), _fmt(uav[key].mean, uav[key].half_width),
-                                         _fmt(bs[key].mean, bs[key].half_width)]
-        cells += [f"{lb.mean:.2f}", f"{bs[key].mean / lb.mean:.2f}"] if lb else ["–", "–"]
+        cells = [str(v) for v in key] + ([] if one_n else [str(bs[key].n)]) + [
+            _fmt(uav[key].mean, uav[key].half_width), _fmt(bs[key].mean, bs[key].half_width)]
+        cells.append(f"{lb.mean:.2f}" if lb else "–")
         cells += _ratio_cells(recs, by, key, references)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
