@@ -11,6 +11,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from test_experiments import TINY, load_reproduce, synthetic
+from uavmec.analysis.ablation import ablation_of, ablations
 from uavmec.sweeps import figures as XF
 from uavmec.sweeps import keys as K
 from uavmec.sweeps import runs as R
@@ -185,21 +186,29 @@ def test_every_learned_record_states_every_option_it_ran():
         assert set(options) == want, job.spec.label()
         assert options["name"] == job.spec.algo
         # SPEC §10 (fair comparison): FRL with its local critics and one common
-        # initialisation in every track, the same policy delay for both algorithms
-        if job.spec.algo == "frl":
-            assert options["use_local_critics"] is True and options["federation_init"] == "common"
-        assert options["policy_delay"] == 2
-        assert extra_counts(store.load(job.key).extra, job.spec.algo)
+        # initialisation in every track, the same policy delay for both algorithms; an
+        # ablation (fig. 10) differs from that in its own file's options only
+        name = ablation_of(options) if job.spec.algo == "frl" else None
+        assert (name is not None) == ("/" in job.spec.policy), job.spec.label()
+        sets = ablations()[name] if name else {}
+        fair = {"policy_delay": 2, **({"use_local_critics": True, "federation_init": "common",
+                                      "twin_global": True} if job.spec.algo == "frl" else {})}
+        for key, value in {**fair, **sets}.items():
+            assert options[key] == value, (job.spec.label(), key)
+        assert extra_counts(store.load(job.key).extra, job.spec.algo, options)
         assert options["prior"] == ("greedy" if job.spec.policy.endswith("+prior") else "none")
 
 
-def extra_counts(extra, algo) -> bool:
-    """A learned record states its critic and actor updates and federation rounds, and the
+def extra_counts(extra, algo, options) -> bool:
+    """A learned record states its critic and actor updates and federation rounds: the
     quick profile's (50 − 2 warm-up iterations) × 16 = 768 critic updates give
-    (768 − 500 critic warm-up) / 2 = 134 actor updates for both algorithms, and FRL
-    ⌊134 / 10⌋ = 13 federation rounds."""
-    return (extra["critic_updates"] == 768 and extra["actor_updates"] == 134
-            and extra["federation_rounds"] == (13 if algo == "frl" else 0))
+    (768 − w) / d actor updates for both algorithms (w the critic warm-up: 500 in
+    learning=cpu → 134 at d = 2; 0 in learning=paper → 384), and FRL ⌊actor / 10⌋
+    federation rounds (counted at weight 1 too, where a round leaves each actor as it is)."""
+    actor = (768 - options["critic_warmup"]) // options["policy_delay"]
+    rounds = actor // 10 if algo == "frl" else 0
+    return (extra["critic_updates"] == 768 and extra["actor_updates"] == actor
+            and extra["federation_rounds"] == rounds)
 
 
 def test_a_new_training_record_states_its_options(tmp_path):

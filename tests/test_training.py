@@ -46,27 +46,28 @@ def _cli(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize("algo", ["frl", "maddpg"])
 def test_smoke_training_learns_and_writes_checkpoints(tmp_path, algo):
     cfg = EnvConfig.from_dict(LEARN_ENV)
-    profile = Profile.from_dict(dict(SMOKE, iterations=60, eval_every=60, checkpoint_every=20,
+    profile = Profile.from_dict(dict(SMOKE, iterations=90, eval_every=90, checkpoint_every=30,
                                      updates_per_iter=16))
     hyper = {"name": algo, "actor_lr": 3e-4}
     out = train(cfg, algo=hyper, profile=profile, seed=0, run_dir=tmp_path, progress=False)
     hist = out["history"]
-    assert [e["iteration"] for e in hist["eval"]] == [0, 60]
+    assert [e["iteration"] for e in hist["eval"]] == [0, 90]
     untrained, trained = hist["eval"][0]["aoi_bs"], hist["eval"][-1]["aoi_bs"]
-    # measured: 13.5 → 10.4 slots for both algorithms (full CPU and power learned)
+    # measured, policy delay 2 for both (equal updates): 13.6 → 10.4 slots for FRL and 13.5
+    # → 10.4 for MADDPG (full CPU and power learned); at 60 iterations (464 actor updates)
+    # MADDPG seed 0 ended at 16.6 (seeds 1, 2: 10.9, 10.4), at d = 1 (928) at 10.4
     assert trained < untrained - 2.0, (untrained, trained)
-    assert out["frames"] == 60 * 8 * 25
+    assert out["frames"] == 90 * 8 * 25
     counters = out["learner"].counters()
-    assert counters["critic_updates"] == (60 - 2) * 16
-    delay = 2 if algo == "frl" else 1
-    assert counters["actor_updates"] == counters["critic_updates"] // delay
+    assert counters["critic_updates"] == (90 - 2) * 16
+    assert counters["actor_updates"] == counters["critic_updates"] // 2  # the same d for both
     if algo == "frl":
         assert counters["federation_rounds"] == counters["actor_updates"] // 10
-    # one record per batch of parallel episodes: 60·25 slots / 50 slots per episode
-    assert len(hist["train_rewards"]) == 60 * 25 // 50
+    # one record per batch of parallel episodes: 90·25 slots / 50 slots per episode
+    assert len(hist["train_rewards"]) == 90 * 25 // 50
     assert all(r["bs"] < 0 for r in hist["train_rewards"])
     ckpt = torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=False)
-    assert ckpt["iteration"] == 60 and ckpt["algo"] == algo
+    assert ckpt["iteration"] == 90 and ckpt["algo"] == algo
     # diagnostics at every evaluation: AoI against updates and wall time, action
     # saturation per dimension, critic quality against observed returns
     first, last = hist["eval"]
