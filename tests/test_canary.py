@@ -119,3 +119,16 @@ def test_every_record_written_names_its_provenance(tmp_path):
     prov = rec["extra"]["provenance"]
     assert machine_class(prov) is not None and prov["commit"] == rec["extra"]["commit"]
     assert prov["torch_threads"] == 1  # sweep.yaml's threads
+
+
+def test_every_committed_record_names_what_produced_it():
+    """No committed number without its producer: every record under results/records/ and
+    every canary reference states commit, library versions, CPU, threads and device."""
+    paths = sorted((ROOT / "results" / "records").glob("*.json"))
+    paths += sorted((ROOT / "results" / "canary").glob("*/*.json"))
+    assert len(paths) > 300
+    for path in paths:
+        prov = json.loads(path.read_text())["extra"].get("provenance") or {}
+        missing = [k for k in ("commit", "torch", "torchrl", "tensordict", "numpy", "cpu",
+                               "cpu_capability", "torch_threads", "device") if not prov.get(k)]
+        assert not missing, (path.name, missing)
