@@ -45,6 +45,8 @@ EXPECTED = {
     "fig9_frl_vs_maddpg": ((), set(itertools.product(
         ("frl", "maddpg", "frl[paper]", "maddpg[paper]", "random", "greedy", "greedy_obs"),
         (100, 101, 102, 103, 104)))),
+    "fig11_frl_vs_maddpg_l_fresh": (("hop2_subcarriers", "noma_users"), set(itertools.product(
+        ("frl", "maddpg", "random", "greedy"), (1, 2, 3), (2, 1), (100, 101, 102, 103, 104)))),
     "fig10_frl_ablation": ((), set(itertools.product(
         ("frl", "frl/no_local_critics", "frl/one_global_critic", "frl/no_federation",
          "frl/independent_init", "frl/policy_delay_1", "random", "greedy"),

@@ -21,4 +21,5 @@ experiments:                 # per experiment, replacing its axes
   fig4b_high_load: ["env.num_devices=9,24"]
   fig5_noma_vs_ofdma: ["env.hop2_subcarriers=1,3"]
   fig6_frl_vs_maddpg_l: ["env.hop2_subcarriers=1,3"]
+  fig11_frl_vs_maddpg_l_fresh: ["env.hop2_subcarriers=1,3"]
   fig8_policies_vs_k: ["env.num_devices=9,18", "learning=paper,paper_prior"]

@@ -105,6 +105,14 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                "greedy, static, random) and the bound",
                lambda r, p: _plot().fig8_policies_vs_devices(r, p),
                ("policy", "env.num_devices")),
+    FigureSpec("fig11_frl_vs_maddpg_l_fresh",
+               "Fig. 11: the paper's question across fig. 6's L sweep on fresh seeds (100–104): "
+               "BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA, learning=cpu",
+               lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
+               ("policy", "env.noma_users", "env.hop2_subcarriers"),
+               table_note="Its numbers are the learner claim rows \"FRL vs MADDPG\" on the "
+                          "fresh seeds (per setting and pooled) and the model claim rows "
+                          "(greedy) of seeds 100–104."),
     FigureSpec("fig10_frl_ablation",
                "Fig. 10: FRL and its ablations on fresh seeds (100–104), default scenario, "
                "learning=cpu: one part removed at a time (conf/ablation/)",
