@@ -287,7 +287,7 @@ def test_results_page_from_real_tiny_records(tmp_path):
         assert any(r[0] == policy and r[2] == "PD-NOMA vs OFDMA" for r in rows)
     # the reference table puts every policy side by side, with ratios to random and greedy
     table = page.split("### Results", 1)[1].split("\n### ", 1)[0]
-    assert "Every row over 2 seeds." in table  # the seed count they share, said once
+    assert "Every row over 2 seeds; lower bound" in table  # what they share, said once
     for policy in ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static"):
         assert f"\n| {policy} | " in table, policy
     assert "| 1.00 ± 0.00 |" in table  # greedy / greedy

@@ -135,12 +135,15 @@ def test_identical_runs_share_a_key(plan):
         "fig4_uav_compute", "greedy", 2, num_devices=18, uav_compute=False)
     # fig. 4b adds K = 24, 30 × 2 modes × 3 fixed policies × 3 seeds to fig. 4's heuristic
     # runs; fig. 9 4 learned × 5 fresh seeds and 3 heuristics × 5 seeds; fig. 10 5 ablations ×
-    # the same 5 seeds (its full FRL and heuristics are fig. 9's)
-    assert len(unique) == 219 + 36 + 35 + 25 and len(policies) == 93 + 20 + 25
+    # the same 5 seeds (its full FRL and heuristics are fig. 9's); fig. 11 fig. 6's 6 L
+    # settings less the default (fig. 9's) × 2 learned and 2 heuristics × 5 seeds
+    assert key("fig11_frl_vs_maddpg_l_fresh", "maddpg", 103, hop2_subcarriers=3,
+               noma_users=2) == key("fig9_frl_vs_maddpg", "maddpg", 103)
+    assert len(unique) == 219 + 36 + 35 + 25 + 100 and len(policies) == 93 + 20 + 25 + 50
     ablated = {f"frl/{n}": 5 for n in ("no_local_critics", "one_global_critic", "no_federation",
                                         "independent_init", "policy_delay_1")}
     assert {p: policies.count(p) for p in set(policies)} == {
-        "frl": 47, "maddpg": 38, "frl+prior": 9, "maddpg+prior": 9, "frl[paper]": 5,
+        "frl": 47 + 25, "maddpg": 38 + 25, "frl+prior": 9, "maddpg+prior": 9, "frl[paper]": 5,
         "maddpg[paper]": 5, **ablated}
 
 
@@ -346,9 +349,15 @@ def synthetic(job: R.Job) -> RunRecord:
                                    for t in range(5)],
                         "devices": [[10.0 + 10 * i, 50.0 + 5 * (i % 3)] for i in range(k)],
                         "bs": [100.0, 100.0], "coverage_radius_m": 60.0}
-    return make_record(algo=s.algo, seed=s.seed, cfg=e, aoi_uav=aoi / 2, aoi_bs=aoi,
-                       wall_s=1.0, extra={"key": job.key, "algo_config": s.algo_config,
-                                          "eval_seed": s.seed + s.eval_seed_offset}, **kw)
+    # what a real record states, so that its policy label is the job's (frl[paper], ablations)
+    named = {"learning": s.learning, "profile": s.profile_name.split("-")[0],
+             "options": s.options()} if s.learned else {}
+    rec = make_record(algo=s.algo, seed=s.seed, cfg=e, aoi_uav=aoi / 2, aoi_bs=aoi,
+                      wall_s=1.0, extra={"key": job.key, "algo_config": s.algo_config,
+                                         "eval_seed": s.seed + s.eval_seed_offset, **named},
+                      **kw)
+    assert rec.policy == s.policy, (rec.policy, s.policy)
+    return rec
 
 
 def load_script(name: str):
@@ -386,7 +395,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
                  "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
                  "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "315 unique runs (138 trained" in text
+    assert "415 unique runs (188 trained" in text
     # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
     # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
     # subcarriers lower, more devices higher) except "relay-only better below 16"
@@ -395,7 +404,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
     by = {}
     for r in rows:
         by.setdefault(r[2], set()).add(r[9].strip("*"))
-    assert by["PD-NOMA vs OFDMA"] == {"agrees"}
+    assert by["PD-NOMA vs OFDMA"] == {"agrees"}, [r for r in rows if r[2] == "PD-NOMA vs OFDMA" and "agrees" not in r[9]]
     assert by["FRL vs MADDPG"] == {"agrees"} and by["FRL+prior vs MADDPG+prior"] == {"agrees"}
 
 

@@ -134,9 +134,11 @@ def test_results_table_by_hand(small):
     md = F.fig7_tables(small, actor_presets={"quick": (64,)})
     assert "default configuration" in md
     # frl: BS [6, 8] → 7.00 ± 12.71, UAV [3, 5] → 4.00 ± 12.71; greedy has one seed
-    assert "| frl | 2 | 4.00 ± 12.71 | 7.00 ± 12.71 | 6.83 | – |" in md
-    assert "| maddpg | 2 | 5.00 ± 12.71 | 11.00 ± 12.71 | 6.83 | – |" in md
-    assert "| greedy | 1 | 7.00 ± n/a | 14.00 ± n/a | 6.83 | – |" in md
+    # one scenario: the bound (6.83 slots, docs/lower_bound.md) said once, above the table
+    assert "Lower bound on BS AoI 6.83 slots." in md and "BS bound" not in md
+    assert "| frl | 2 | 4.00 ± 12.71 | 7.00 ± 12.71 | – |" in md
+    assert "| maddpg | 2 | 5.00 ± 12.71 | 11.00 ± 12.71 | – |" in md
+    assert "| greedy | 1 | 7.00 ± n/a | 14.00 ± n/a | – |" in md
     assert md.index("| frl |") < md.index("| maddpg |") < md.index("| greedy |")
     assert "| quick | 64 | 10,134 | 30,720 | 972,864 |" in md
 

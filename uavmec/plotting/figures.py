@@ -585,22 +585,30 @@ def _ratio_cells(recs: Sequence[RunRecord], by: Sequence[str], key: tuple,
 
 def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = ("policy",),
                            where: Mapping[str, Any] | None = None,
-                           references: Sequence[str] = ("random", "greedy")) -> str:
+                           references: Sequence[str] = ("random", "greedy"),
+                           uav: bool = True) -> str:
     """Markdown table: per group of ``by``, seeds (a line above the table where every row
-    has the same count), AoI at UAVs and BS (mean ± 95 % CI),
+    has the same count), AoI at UAVs (``uav``) and BS (mean ± 95 % CI),
     the lower bound (:mod:`uavmec.analysis.bound`), and BS AoI / each reference policy's on
     the same seeds (mean ± CI of the per-seed ratios)."""
     recs = _select(records, where)
-    uav = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_uav")}
+    uavs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_uav")}
     bs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_bs")}
     lbs = {g.key: g.ci for g in group_by(recs, by=by, value="lower_bound_bs")}
     counts = {ci.n for ci in bs.values()}
-    one_n = len(counts) == 1  # every row over the same number of seeds: said once, above
-    header = [*by, *([] if one_n else ["seeds"]), "AoI UAV (slots)", "AoI BS (slots)",
-              "BS bound", *(f"BS / {r}" for r in references)]
-    lines = ([f"Every row over {next(iter(counts))} seeds.", ""] if one_n else []) + [
+    bounds = {f"{lbs[k].mean:.2f}" if k in lbs else "–" for k in bs}
+    # what every row shares (its seed count, its lower bound) is said once, above the table
+    one_n, one_lb = len(counts) == 1, len(bounds) == 1 and "–" not in bounds
+    header = [*by, *([] if one_n else ["seeds"]), *(["AoI UAV (slots)"] if uav else []),
+              "AoI BS (slots)", *([] if one_lb else ["BS bound"]),
+              *(f"BS / {r}" for r in references)]
+    shared = ([f"every row over {next(iter(counts))} seeds"] if one_n else []) + (
+        [f"lower bound on BS AoI {next(iter(bounds))} slots"] if one_lb else [])
+    text = "; ".join(shared)
+    lines = ([f"{text[:1].upper()}{text[1:]}.", ""] if shared else []) + [
         "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(by) + "---:|" * (3 + (not one_n) + len(references))]
+        "|" + "---|" * len(by) + "---:|" * (1 + uav + (not one_n) + (not one_lb)
+                                            + len(references))]
     order = {a: i for i, a in enumerate(POLICIES)}
 
     def row_order(key: tuple) -> tuple:
@@ -608,9 +616,11 @@ def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = 
 
     for key in sorted(bs, key=row_order):
         lb = lbs.get(key)
-        cells = [str(v) for v in key] + ([] if one_n else [str(bs[key].n)]) + [
-            _fmt(uav[key].mean, uav[key].half_width), _fmt(bs[key].mean, bs[key].half_width)]
-        cells.append(f"{lb.mean:.2f}" if lb else "–")
+        cells = [str(v) for v in key] + ([] if one_n else [str(bs[key].n)]) + (
+            [_fmt(uavs[key].mean, uavs[key].half_width)] if uav else []) + [
+            _fmt(bs[key].mean, bs[key].half_width)]
+        if not one_lb:
+            cells.append(f"{lb.mean:.2f}" if lb else "–")
         cells += _ratio_cells(recs, by, key, references)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -640,6 +650,9 @@ def fig7_tables(records: Sequence[RunRecord], *,
                 actor_presets: Mapping[str, Sequence[int]] | None = None) -> str:
     """Fig. 7 as markdown: the results table at the reference setting and the overhead table."""
     recs, diff = reference_setting(records)
+    # FRL's ablations (``frl/<part>``) have their own table (fig. 10), not a row here
+    ablated = sorted({r.policy for r in recs if "/" in r.policy})
+    recs = [r for r in recs if "/" not in r.policy]
     setting = ", ".join(f"{k} = {v}" for k, v in diff.items()) or "default configuration"
     cfg = overhead_cfg or (recs[0].config if recs else EnvConfig())
     presets = actor_presets or {"paper": (2048, 1024, 512)}
@@ -648,7 +661,7 @@ def fig7_tables(records: Sequence[RunRecord], *,
         "",
         "Every policy side by side: mean over seeds ± 95 % Student-t half-width; AoI in "
         "slots (1 ms); the ratios to `random` and `greedy` are per seed (same evaluation "
-        "episodes), then averaged.",
+        "episodes), then averaged." + (" FRL's ablations: fig. 10's table." if ablated else ""),
         "",
         results_table_markdown(recs) if recs else "_no records_",
         "",
@@ -674,14 +687,12 @@ def results_markdown(records: Sequence[RunRecord], *, title: str = "Results",
     lines = [f"# {title}", "",
              f"Measured on {len(records)} run records "
              f"({', '.join(f'{a}: {n}' for a, n in _count_policies(records))}). "
-             "Every claim row compares a side a against a side b on BS AoI: the effect is "
-             "1 − AoI_a / AoI_b (+10 % = a is 10 % lower), with its 95 % confidence interval "
-             "over seeds — paired by seed where both sides ran on the same episodes (the "
-             "mean of the per-seed ratios and a paired t-test), unpaired (Welch) where they "
-             "did not (different numbers of devices). The verdict reads the interval: "
-             "**agrees** or **disagrees** with the paper when it excludes 0, "
-             "**inconclusive** when it straddles 0; one seed gives no verdict. What is "
-             "measured is reported, whether or not it agrees with the paper.", "",
+             "Each claim row compares side a with side b on BS AoI: effect 1 − AoI_a / AoI_b "
+             "(+10 % = a is 10 % lower), 95 % confidence interval over seeds — paired by "
+             "seed on the same episodes (mean of per-seed ratios, paired t-test), Welch where "
+             "the episodes differ (other K). Verdict: **agrees** or **disagrees** with the "
+             "paper when the interval excludes 0, **inconclusive** when it straddles 0, none "
+             "from one seed; reported whether or not it agrees.", "",
              "## Claims", "",
              claims_markdown(all_claims(records)).rstrip(), "",
              "## Tables", "",

@@ -64,6 +64,8 @@ class FigureSpec:
     """Instead of a table: where the page shows this figure's numbers."""
     table: Callable[[Sequence[RunRecord]], str] | None = None
     """The figure's own table (markdown, from its records) instead of the results table."""
+    table_uav: bool = True
+    """The results table's UAV-tier column; off for a figure of BS AoI only."""
 
 
 FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
@@ -92,10 +94,10 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                ("policy", "env.noma_users", "env.hop2_subcarriers")),
     FigureSpec("fig6_frl_vs_maddpg_l", "Fig. 6: BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA",
                lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
-               ("policy", "env.noma_users", "env.hop2_subcarriers")),
+               ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False),
     FigureSpec("fig9_frl_vs_maddpg",
-               "Fig. 9: the paper's question on fresh seeds (100–104): FRL vs MADDPG, return per "
-               "training episode, under learning=cpu (solid) and learning=paper (dashed)",
+               "Fig. 9: FRL vs MADDPG on fresh seeds (100–104), return per training episode, "
+               "learning=cpu (solid) and paper (dashed)",
                lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg", "frl[paper]",
                                                               "maddpg[paper]"),
                                                  references=(*REFS, "greedy_obs")),
@@ -104,18 +106,14 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                "Fig. 8: BS AoI vs K, every policy (FRL, FRL + prior, MADDPG, MADDPG + prior, "
                "greedy, static, random) and the bound",
                lambda r, p: _plot().fig8_policies_vs_devices(r, p),
-               ("policy", "env.num_devices")),
+               ("policy", "env.num_devices"), table_uav=False),
     FigureSpec("fig11_frl_vs_maddpg_l_fresh",
-               "Fig. 11: the paper's question across fig. 6's L sweep on fresh seeds (100–104): "
-               "BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA, learning=cpu",
+               "Fig. 11: BS AoI vs L, FRL vs MADDPG on fresh seeds (100–104), PD-NOMA and OFDMA",
                lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
-               ("policy", "env.noma_users", "env.hop2_subcarriers"),
-               table_note="Its numbers are the learner claim rows \"FRL vs MADDPG\" on the "
-                          "fresh seeds (per setting and pooled) and the model claim rows "
-                          "(greedy) of seeds 100–104."),
+               ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False),
     FigureSpec("fig10_frl_ablation",
-               "Fig. 10: FRL and its ablations on fresh seeds (100–104), default scenario, "
-               "learning=cpu: one part removed at a time (conf/ablation/)",
+               "Fig. 10: FRL's ablations on fresh seeds (100–104), default scenario: one part "
+               "removed at a time",
                lambda r, p: _plot().fig10_frl_ablation(r, p),
                ("policy",), table=lambda r: _plot().ablation_table_markdown(r)),
 )}
@@ -251,7 +249,8 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
         elif spec is not None and spec.table is not None:
             extra.append(spec.table(shown))
         else:
-            extra.append(results_table_markdown(shown, by=spec.table_by if spec else ("policy",)))
+            extra.append(results_table_markdown(shown, by=spec.table_by if spec else ("policy",),
+                                                uav=spec.table_uav if spec else True))
         for n in (notes or {}).get(e, ()):
             extra.append(f"\n> note: {n}")
         extra.append("")
