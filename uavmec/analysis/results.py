@@ -213,7 +213,12 @@ def policy_label(algo: str, *, prior: Any = None, learning: Any = None,
     ``/<ablation>`` where its ``options`` are a named ablation's
     (:func:`~uavmec.analysis.ablation.ablation_of`, e.g. ``frl/no_local_critics``),
     ``[track]`` where a learned run's learning track (``learning`` without ``_prior``)
-    is not its ``profile``'s default (:data:`PROFILE_TRACK`). Heuristics: ``algo``."""
+    is not its ``profile``'s default (:data:`PROFILE_TRACK`). Heuristics: ``algo``; another
+    framework's baseline: ``algo``, ``[<budget>x]`` at a budget other than the profile's frames
+    (``bm_mappo[5x]``)."""
+    if registry.kind_of(algo) == "baseline":
+        budget = (options or {}).get("budget", 1)
+        return algo if budget == 1 else f"{algo}[{budget:g}x]"
     if not is_learned(algo):
         return algo
     from uavmec.analysis.ablation import ablation_of

@@ -44,7 +44,7 @@ from typing import Any, Mapping
 from uavmec.io import canonical
 
 __all__ = ["ADDED_OPTIONS", "REMOVED_OPTIONS", "KEY_SCHEMA", "stable_section", "unknown_options",
-           "learned_payload", "heuristic_payload", "digest", "migrate_v1_record", "migrate_store"]
+           "learned_payload", "heuristic_payload", "baseline_payload", "digest", "migrate_v1_record", "migrate_store"]
 
 ADDED_OPTIONS: dict[str, Any] = {
     # dotted path: neutral value (the behaviour before the option existed) — added in
@@ -161,6 +161,16 @@ def heuristic_payload(algo: Mapping[str, Any], env: Mapping[str, Any], eval_epis
     return canonical({"v": 1, "algo": stable_section("algo", algo),
                       "env": stable_section("env", env), "seed": int(seed),
                       "eval_seed_offset": int(eval_seed_offset),
+                      "eval_episodes": int(eval_episodes)})
+
+
+def baseline_payload(options: Mapping[str, Any], env: Mapping[str, Any], eval_episodes: int, *,
+                     seed: int, eval_seed_offset: int) -> dict[str, Any]:
+    """What another framework's run hashes (:func:`uavmec.sweeps.runs.baseline_options`: the
+    framework, its version, the algorithm, the frames, the MLP widths), the full env, the
+    evaluation episodes, the seed and the offset."""
+    return canonical({"v": 1, "baseline": dict(options), "env": stable_section("env", env),
+                      "seed": int(seed), "eval_seed_offset": int(eval_seed_offset),
                       "eval_episodes": int(eval_episodes)})
 
 

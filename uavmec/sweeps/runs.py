@@ -52,7 +52,8 @@ from omegaconf import DictConfig, OmegaConf
 from uavmec.analysis.results import RunRecord, make_record, policy_label
 from uavmec.errors import UsageError
 from uavmec.env.config import ConfigError, EnvConfig
-from uavmec.sweeps.keys import heuristic_payload, learned_payload, stable_section
+from uavmec.sweeps.keys import (baseline_payload, heuristic_payload, learned_payload,
+                                stable_section)
 from uavmec.training import config as _schemas  # noqa: F401 (registers the config schemas)
 from uavmec.io import atomic_write_json, atomic_write_text, canonical
 from uavmec import registry
@@ -83,6 +84,14 @@ change of the code makes old records incomparable."""
 _cs = ConfigStore.instance()
 for _name in HEURISTIC_ALGOS:
     _cs.store(group="algo", name=_name, node={"name": _name})
+BASELINE_HIDDEN = [128, 128]
+"""Hidden widths of a baseline's actor and critic MLPs: the quick profile's (``net``)."""
+for _name in registry.baseline_names():
+    # another framework's algorithm at the profile's frame budget (`algo=bm_mappo`) and at 5×
+    # it (`algo=bm_mappo_5x`, the same as `algo=bm_mappo algo.budget=5`)
+    for _suffix, _budget in (("", 1), ("_5x", 5)):
+        _cs.store(group="algo", name=f"{_name}{_suffix}",
+                  node={"name": _name, "budget": _budget, "hidden": list(BASELINE_HIDDEN)})
 
 
 def resolve_path(path: str | os.PathLike) -> Path:
@@ -118,6 +127,11 @@ class RunSpec:
         return is_learned(self.algo)
 
     @property
+    def kind(self) -> str:
+        """``"learned"``, ``"heuristic"`` or ``"baseline"`` (:func:`uavmec.registry.kind_of`)."""
+        return str(registry.kind_of(self.algo))
+
+    @property
     def policy(self) -> str:
         """``algo``, ``<algo>+prior`` for a residual on the greedy prior, ``[track]`` on
         another learning track than the profile's (as
@@ -148,6 +162,9 @@ class RunSpec:
         if self.learned:
             return learned_payload(self.options(), self.env.to_dict(), self.profile,
                                    seed=self.seed, eval_seed_offset=self.eval_seed_offset)
+        if self.kind == "baseline":
+            return baseline_payload(self.algo_config, self.env.to_dict(), self.eval_episodes,
+                                    seed=self.seed, eval_seed_offset=self.eval_seed_offset)
         return heuristic_payload(self.algo_config, self.env.to_dict(), self.eval_episodes,
                                  seed=self.seed, eval_seed_offset=self.eval_seed_offset)
 
@@ -214,10 +231,37 @@ def spec_from_cfg(cfg: DictConfig | Mapping[str, Any]) -> RunSpec:
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise UsageError(f"`seed` must be an integer, got {seed!r}")
     offset = node.get("eval_seed_offset", 1_000_003)
-    if not is_learned(name):  # a heuristic has no options: algo.* an ablation sets is not its
+    if registry.kind_of(name) == "baseline":
+        algo = baseline_options(algo, profile)
+    elif not is_learned(name):  # a heuristic has no options: algo.* an ablation sets is not its
         algo = {"name": name}
     return RunSpec(str(name), algo, env, profile, int(seed), int(offset),
                    None if track is None else str(track))
+
+
+def baseline_options(algo: Mapping[str, Any], profile: Mapping[str, Any]) -> dict[str, Any]:
+    """A baseline's resolved options (what its key hashes and its record states): its name,
+    the framework's algorithm and version, ``budget`` (a multiple of the profile's training
+    frames, ``iterations × num_envs × steps_per_iter``), those ``frames`` and the MLPs'
+    ``hidden`` widths. Refuses a bad value, naming ``algo.<key>``."""
+    entry = registry.BASELINES[algo["name"]]
+    unknown = sorted(set(algo) - {"name", "budget", "hidden"})
+    if unknown:
+        raise UsageError(f"`algo.{unknown[0]}`: not an option of baseline `{algo['name']}` "
+                         "(its options: budget, hidden)")
+    budget = algo.get("budget", 1)
+    if isinstance(budget, bool) or not isinstance(budget, (int, float)) or not budget > 0:
+        raise UsageError(f"`algo.budget` must be a positive number (a multiple of the "
+                         f"profile's training frames), got {budget!r}")
+    hidden = algo.get("hidden", BASELINE_HIDDEN)
+    if (not isinstance(hidden, (list, tuple)) or not hidden
+            or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in hidden)):
+        raise UsageError(f"`algo.hidden` must be a list of positive widths, got {hidden!r}")
+    frames = int(round(budget * int(profile["iterations"]) * int(profile["num_envs"])
+                       * int(profile["steps_per_iter"])))
+    return {"name": algo["name"], "framework": entry.extra, "version": entry.version,
+            "algorithm": entry.algorithm, "budget": budget, "frames": frames,
+            "hidden": [int(h) for h in hidden]}
 
 
 # ----------------------------------------------------------------------------- store
@@ -440,6 +484,51 @@ def _heuristic_record(spec: RunSpec, cfg: DictConfig, experiment: str) -> RunRec
                "machine": _machine()})
 
 
+def _baseline_runner(name: str) -> Any:
+    """The runner of baseline ``name``; a missing extra is refused naming how to install it."""
+    import importlib
+
+    entry = registry.BASELINES[name]
+    module, _, func = entry.runner.partition(":")
+    try:
+        return getattr(importlib.import_module(module), func)
+    except ImportError as err:
+        raise UsageError(
+            f"`algo={name}` is trained by {entry.extra} {entry.version}, which this Python "
+            f"lacks ({err}): install the extra (`pip install -e \".[{entry.extra}]\"`, or "
+            f"`make setup-{entry.extra}` and run with .venv-{entry.extra}/bin/python)") from None
+
+
+def _baseline_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str
+                     ) -> RunRecord:
+    """Train and evaluate a baseline with its runner (a fresh start in ``runs/<key>/``: a
+    killed baseline job starts again)."""
+    runner = _baseline_runner(spec.algo)
+    shutil.rmtree(run_dir, ignore_errors=True)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(run_dir / "spec.json", {"key": spec.key, **spec.payload()})
+    out = runner(spec.env, algorithm=spec.algo_config["algorithm"],
+                 frames=spec.algo_config["frames"], hidden=tuple(spec.algo_config["hidden"]),
+                 seed=spec.seed, eval_episodes=spec.eval_episodes,
+                 eval_seed_offset=spec.eval_seed_offset, run_dir=run_dir,
+                 device=str(cfg.get("device", "cpu")))
+    final = out["final"]
+    return make_record(
+        algo=spec.algo, seed=spec.seed, cfg=spec.env, aoi_uav=final["aoi_uav"],
+        aoi_bs=final["aoi_bs"], per_device_aoi_bs=final["per_device_aoi_bs"],
+        per_device_aoi_uav=final["per_device_aoi_uav"],
+        eval_rewards={"uav": final["reward_uav"], "bs": final["reward_bs"]},
+        trajectory=_compact_trajectory(final.get("trajectory")), eval_episodes=spec.eval_episodes,
+        wall_s=float(out["wall_s"]), tag=experiment,
+        extra={"key": spec.key, "options": spec.algo_config, "profile": spec.profile.get("name"),
+               "eval_seed": spec.seed + spec.eval_seed_offset, "frames": out["frames"],
+               "iterations": out["iterations"], "framework_config": out["config"],
+               "eval_history": out["history"],
+               "delivered_per_episode": final["delivered_per_episode"],
+               "collisions_per_episode": final.get("collisions_per_episode"),
+               "machine": _machine()})
+
+
 def _job_context(cfg: DictConfig, overrides: Sequence[str] | None
                  ) -> tuple[RunSpec, ResultStore, str, dict[str, Any], dict[str, Any]]:
     spec = spec_from_cfg(cfg)
@@ -494,6 +583,8 @@ def run_job(cfg: DictConfig, *, overrides: Sequence[str] | None = None) -> dict[
         run_dir.mkdir(parents=True, exist_ok=True)
         atomic_write_json(run_dir / "spec.json", {"key": key, **spec.payload()})
         rec = _train_record(spec, cfg, run_dir, experiment)
+    elif spec.kind == "baseline":
+        rec = _baseline_record(spec, cfg, run_dir, experiment)
     else:
         rec = _heuristic_record(spec, cfg, experiment)
     rec.extra["job_wall_s"] = time.perf_counter() - t0
