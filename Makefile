@@ -60,7 +60,8 @@ bench: $(STAMP)
 
 # PROFILE=quick (default): figures/ and docs/results.md from results/records/ (committed);
 # PROFILE=smoke: a few-minute end-to-end check into outputs/reproduce-smoke/ (conf/reproduce/smoke.yaml)
-reproduce-figures: $(STAMP)
+# fig. 12's BenchMARL runs are trained with $(PY_BM) (the `benchmarl` extra: set up if missing)
+reproduce-figures: $(STAMP) $(STAMP_BM)
 	WANDB_MODE=disabled $(PY) experiments/reproduce_figures.py profile=$(PROFILE)
 
 # every figure and table again from the records found, without training

@@ -135,10 +135,34 @@ def _tail(path: Path, n: int = 25) -> str:
         return ""
 
 
+def python_for(extras: set[str]) -> str | None:
+    """An interpreter that has every optional extra in ``extras`` (a baseline's framework,
+    e.g. ``benchmarl``): this one, else the repository's ``.venv-<extra>`` (``make
+    setup-<extra>``); None if there is none."""
+    import importlib.util
+
+    if all(importlib.util.find_spec(e) is not None for e in extras):
+        return sys.executable
+    if len(extras) == 1:
+        venv = ROOT / f".venv-{next(iter(extras))}" / "bin" / "python"
+        if venv.is_file():
+            return str(venv)
+    return None
+
+
+def needed_extras(jobs: Sequence[Any], done: set[str]) -> set[str]:
+    """The extras the unfinished baseline jobs of ``jobs`` need (:mod:`uavmec.registry`)."""
+    from uavmec import registry
+
+    return {registry.BASELINES[j.spec.algo].extra for j in jobs
+            if j.spec.kind == "baseline" and j.key not in done}
+
+
 def run_sweep(name: str, opts: dict[str, str], overrides: list[str], keys: set[str],
-              store, bar, log: Path) -> int:
-    """One experiment's multirun as a subprocess; advances ``bar`` as records appear."""
-    cmd = [sys.executable, "-m", "uavmec.sweep", "-m", f"+experiment={name}",
+              store, bar, log: Path, python: str = sys.executable) -> int:
+    """One experiment's multirun as a subprocess (``python``: the interpreter); advances
+    ``bar`` as records appear."""
+    cmd = [python, "-m", "uavmec.sweep", "-m", f"+experiment={name}",
            f"profile={opts['profile']}", f"hydra.launcher.n_jobs={opts['n_jobs']}",
            f"results_dir={opts['results_dir']}", *overrides]
     env = dict(os.environ, WANDB_MODE=os.environ.get("WANDB_MODE", "disabled"),
@@ -205,13 +229,24 @@ def main(argv: list[str] | None = None) -> int:
     # the index label: <profile name>-<hash of the resolved profile node>
     label = next(iter(jobs.values())).spec.profile_name if jobs else profile
     cached = keys & store.done_keys()
-    trained = sum(j.spec.learned for j in jobs.values())
-    todo_trained = sum(j.spec.learned for k, j in jobs.items() if k not in cached)
+    trained = sum(j.spec.kind != "heuristic" for j in jobs.values())
+    todo_trained = sum(j.spec.kind != "heuristic" for k, j in jobs.items() if k not in cached)
     print(f"profile {label}: {sum(map(len, plan.values()))} jobs in {len(names)} experiments, "
           f"{len(keys)} unique runs ({trained} trained, {len(keys) - trained} heuristic "
           f"evaluations); {len(cached)} cached, {todo_trained} trainings to run")
     failures: list[tuple[str, Path]] = []
+    pythons: dict[str, str] = {}
     if opts["aggregate_only"].lower() != "true":
+        for name in names:  # an experiment of another framework's baselines: before any work
+            extras = needed_extras(plan[name], cached)
+            python = python_for(extras) if extras else sys.executable
+            if python is None:
+                extra = ", ".join(sorted(extras))
+                print(f"error: {name}: its unfinished runs are trained by `{extra}`, which this "
+                      f"Python lacks and no .venv-{extra} provides: `make setup-{extra}`, or "
+                      f"leave it out (experiments=…)", file=sys.stderr)
+                return 2
+            pythons[name] = python
         stamp = time.strftime("%Y%m%d-%H%M%S")
         # largest first: a smaller experiment whose runs it shares is then only indexed
         order = sorted(names, key=lambda n: -len({j.key for j in plan[n]}))
@@ -222,7 +257,8 @@ def main(argv: list[str] | None = None) -> int:
                     continue  # every run cached: indexed below without starting a sweep
                 bar.set_postfix_str(name)
                 log = store.root / "logs" / f"{stamp}-{profile}-{name}.log"
-                rc = run_sweep(name, opts, overrides[name], keys, store, bar, log)
+                rc = run_sweep(name, opts, overrides[name], keys, store, bar, log,
+                               python=pythons[name])
                 if rc != 0:
                     failures.append((name, log))
                     bar.write(f"{name}: sweep failed (exit {rc}); log {_show(log)}\n{_tail(log)}")

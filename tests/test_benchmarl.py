@@ -255,3 +255,47 @@ def test_the_command_refuses_bad_values_naming_the_key(tmp_path, args, needle):
     assert code == 2 and needle in err, err[-2000:]
     assert not (tmp_path / "outputs" / "benchmarl").exists() or not any(
         (tmp_path / "outputs" / "benchmarl").rglob("*.csv"))
+
+
+def _baseline_job(tmp_path: Path, *overrides: str):
+    from hydra import compose
+
+    from uavmec.sweeps import runs as R
+
+    with R.compose_context():
+        return compose("sweep", overrides=[
+            "algo=bm_mappo", "profile=smoke", "profile.iterations=2", "profile.eval_episodes=3",
+            *(f"env.{k}={v}" for k, v in SMOKE.items()), f"results_dir={tmp_path}",
+            "experiment_name=fig12_benchmarl_baselines", *overrides])
+
+
+@needs_benchmarl
+def test_a_baseline_sweep_job_trains_evaluates_and_records_reproducibly(tmp_path):
+    """``algo=bm_mappo`` as a sweep job: a record on the project's evaluation episodes (the
+    same seeds as every run of that seed), stating what ran, indexed for its experiment; the
+    same job in another results folder gives the same numbers (BenchMARL seeded on CPU), and
+    a second call finds it cached."""
+    from uavmec.sweeps import runs as R
+
+    cfg = _baseline_job(tmp_path / "a")
+    out = R.run_job(cfg)
+    assert out["status"] == "ran"
+    spec = R.spec_from_cfg(cfg)
+    rec = R.ResultStore(tmp_path / "a").load(spec.key)
+    assert rec.algo == "bm_mappo" and rec.policy == "bm_mappo" and rec.eval_episodes == 3
+    assert rec.extra["options"] == spec.algo_config and rec.extra["options"]["frames"] == 400
+    assert rec.extra["frames"] == 6000 and rec.extra["iterations"] == 1  # one whole batch
+    assert rec.extra["eval_seed"] == spec.seed + 1_000_003
+    assert rec.extra["framework_config"]["benchmarl"] == "1.5.1"
+    assert rec.extra["framework_config"]["model"]["num_cells"] == [128, 128]
+    assert rec.extra["provenance"]["torch"].startswith("2.")
+    assert len(rec.per_device_aoi_bs) == SMOKE["num_devices"]
+    assert all(a <= b + 1e-6 for a, b in zip(rec.per_device_aoi_uav, rec.per_device_aoi_bs))
+    assert 0.0 < rec.aoi_bs < SMOKE["episode_slots"] + 1
+    assert R.ResultStore(tmp_path / "a").index_keys(spec.profile_name,
+                                                    "fig12_benchmarl_baselines") == [spec.key]
+    assert R.run_job(cfg)["status"] == "cached"
+    again = R.run_job(_baseline_job(tmp_path / "b"))
+    rec_b = R.ResultStore(tmp_path / "b").load(spec.key)
+    assert again["key"] == spec.key and rec_b.aoi_bs == rec.aoi_bs
+    assert rec_b.per_device_aoi_bs == rec.per_device_aoi_bs

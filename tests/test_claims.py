@@ -305,8 +305,13 @@ def test_smoke_reproduction_end_to_end(tmp_path):
     assert all(v.startswith("outputs/") for v in settings["outputs"].values())
     out = {"results_dir": tmp_path / "results", "figures_dir": tmp_path / "figures",
            "docs": tmp_path / "results.md"}
+    # fig. 12's BenchMARL runs need a Python with the extra (.venv-benchmarl): without one,
+    # every other experiment
+    names = [e for e in XF.EXPERIMENTS
+             if mod.python_for({"benchmarl"}) is not None or e != "fig12_benchmarl_baselines"]
+    out["experiments"] = ",".join(names)
     assert mod.main(["profile=smoke", *(f"{k}={v}" for k, v in out.items())]) == 0
-    for name in XF.EXPERIMENTS:
+    for name in names:
         png = out["figures_dir"] / f"{name}.png"
         assert png.read_bytes()[:4] == b"\x89PNG", name
     page = out["docs"].read_text()

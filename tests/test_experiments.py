@@ -51,6 +51,10 @@ EXPECTED = {
         ("frl", "frl/no_local_critics", "frl/one_global_critic", "frl/no_federation",
          "frl/independent_init", "frl/policy_delay_1", "random", "greedy"),
         (100, 101, 102, 103, 104)))),
+    "fig12_benchmarl_baselines": ((), set(itertools.product(
+        ("frl", "maddpg", "greedy", "random",
+         *(f"bm_{a}{b}" for a in ("mappo", "ippo", "maddpg", "masac") for b in ("", "[5x]"))),
+        SEEDS))),
     "fig8_policies_vs_k": (("num_devices",),
                            set(itertools.product(("frl", "frl+prior", "maddpg", "maddpg+prior",
                                                   "greedy", "static", "random"), (9, 15, 18),
@@ -139,7 +143,12 @@ def test_identical_runs_share_a_key(plan):
     # settings less the default (fig. 9's) × 2 learned and 2 heuristics × 5 seeds
     assert key("fig11_frl_vs_maddpg_l_fresh", "maddpg", 103, hop2_subcarriers=3,
                noma_users=2) == key("fig9_frl_vs_maddpg", "maddpg", 103)
-    assert len(unique) == 219 + 36 + 35 + 25 + 100 and len(policies) == 93 + 20 + 25 + 50
+    # fig. 12 adds 4 BenchMARL algorithms × 2 budgets × 3 seeds (its FRL, MADDPG and
+    # heuristics are fig. 1's)
+    assert key("fig12_benchmarl_baselines", "frl", 1) == key("fig1_rewards", "frl", 1)
+    baselines = [j for j in unique.values() if j.spec.kind == "baseline"]
+    assert len(unique) == 219 + 36 + 35 + 25 + 100 + 24 and len(baselines) == 24
+    assert len(policies) == 93 + 20 + 25 + 50
     ablated = {f"frl/{n}": 5 for n in ("no_local_critics", "one_global_critic", "no_federation",
                                         "independent_init", "policy_delay_1")}
     assert {p: policies.count(p) for p in set(policies)} == {
@@ -335,7 +344,8 @@ def synthetic(job: R.Job) -> RunRecord:
     name, _, track = s.policy.partition("[")  # frl[paper]: another track, worse
     name, _, ablated = name.partition("/")  # frl/no_local_critics: one part removed, worse
     base = {"frl": 6.0, "maddpg": 8.0, "frl+prior": 5.5, "maddpg+prior": 7.5, "greedy": 10.0,
-            "static": 11.0, "random": 25.0, "greedy_obs": 10.0}[name] \
+            "static": 11.0, "random": 25.0, "greedy_obs": 10.0, "bm_mappo": 24.0, "bm_ippo": 23.5,
+            "bm_maddpg": 30.0, "bm_masac": 27.0}[name] \
         + (12.0 if track else 0.0) + (0.5 if ablated else 0.0)
     aoi = base + 0.3 * e.num_devices - 0.5 * e.hop1_subcarriers - 0.4 * e.hop2_subcarriers \
         + (1.0 if e.noma_users == 1 else 0.0) + (0.5 if not e.uav_compute else 0.0) + 0.2 * s.seed
@@ -351,7 +361,9 @@ def synthetic(job: R.Job) -> RunRecord:
                         "bs": [100.0, 100.0], "coverage_radius_m": 60.0}
     # what a real record states, so that its policy label is the job's (frl[paper], ablations)
     named = {"learning": s.learning, "profile": s.profile_name.split("-")[0],
-             "options": s.options()} if s.learned else {}
+             "options": s.options(), "frames": 20_000} if s.learned else {}
+    if s.kind == "baseline":
+        named = {"options": s.algo_config, "frames": s.algo_config["frames"]}
     rec = make_record(algo=s.algo, seed=s.seed, cfg=e, aoi_uav=aoi / 2, aoi_bs=aoi,
                       wall_s=1.0, extra={"key": job.key, "algo_config": s.algo_config,
                                          "eval_seed": s.seed + s.eval_seed_offset, **named},
@@ -395,7 +407,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
                  "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
                  "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "415 unique runs (188 trained" in text
+    assert "439 unique runs (212 trained" in text  # fig. 12 adds 24 BenchMARL trainings
     # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
     # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
     # subcarriers lower, more devices higher) except "relay-only better below 16"

@@ -71,6 +71,11 @@ POLICY_STYLE: dict[str, dict[str, Any]] = {
     "static": {"color": "#9467bd", "marker": "v", "label": "static"},
     "greedy_obs": {"color": "#bcbd22", "marker": "<", "label": "greedy (observation-only)"},
     "random": {"color": "#7f7f7f", "marker": "x", "label": "random"},
+    # BenchMARL's algorithms (fig. 12): earth tones, open markers
+    "bm_mappo": {"color": "#8c564b", "marker": "o", "label": "MAPPO (BenchMARL)"},
+    "bm_ippo": {"color": "#c49c94", "marker": "s", "label": "IPPO (BenchMARL)"},
+    "bm_maddpg": {"color": "#ff7f0e", "marker": "^", "label": "MADDPG (BenchMARL)"},
+    "bm_masac": {"color": "#ffbb78", "marker": "v", "label": "MASAC (BenchMARL)"},
 }
 """The one colour and marker of each policy (:func:`~uavmec.analysis.results.policy_of`),
 used by every figure."""
@@ -519,6 +524,51 @@ def fig10_frl_ablation(records: Sequence[RunRecord], out_stem: str | Path, *, ba
                        linewidth=1.2, label=f"{st['label']} (same seeds)", zorder=2)
     ax.set_xlabel(TIER["aoi_bs"])
     ax.set_title("FRL with one part removed")
+    ax.grid(True, axis="x", alpha=0.3)
+    return _save(fig, out_stem)
+
+
+BASELINE_ORDER = ("frl", "maddpg", "bm_mappo", "bm_ippo", "bm_maddpg", "bm_masac",
+                  "bm_mappo[5x]", "bm_ippo[5x]", "bm_maddpg[5x]", "bm_masac[5x]")
+"""Fig. 12's rows, top to bottom: the project's learners, then BenchMARL's at the profile's
+frames and at 5× them."""
+
+
+def fig12_baselines(records: Sequence[RunRecord], out_stem: str | Path, *,
+                    policies: Sequence[str] = BASELINE_ORDER,
+                    references: Sequence[str] = ("greedy", "random"),
+                    where: Mapping[str, Any] | None = None) -> Paths:
+    """Fig. 12 (not in the paper): BS AoI of the project's FRL and MADDPG and of BenchMARL's
+    stock algorithms (``bm_*``, ``[5x]`` at five times the frames), mean ± 95 % CI over seeds,
+    with the reference policies on the same seeds as vertical lines."""
+    recs = _select(records, where)
+    fig, axes = _figure(1, width=5.8, height=3.8)
+    ax = axes[0]
+    names = [p for p in policies if any(r.policy == p for r in recs)]
+    if not names:
+        _no_data(ax, "the learners and BenchMARL's baselines")
+    for i, name in enumerate(names):
+        base = name.split("[", 1)[0]
+        st = style_of(base)
+        ci = mean_ci([r.aoi_bs for r in recs if r.policy == name])
+        err = ci.half_width if math.isfinite(ci.half_width) else 0.0
+        five = name.endswith("[5x]")
+        ax.errorbar(ci.mean, i, xerr=err, color=st["color"], marker=st["marker"],
+                    markerfacecolor=st["color"] if five or not base.startswith("bm_") else "white",
+                    capsize=3, zorder=3)
+    ax.set_yticks(range(len(names)),
+                  [style_of(n.split("[", 1)[0])["label"] + (" 5× frames" if n.endswith("[5x]")
+                                                           else "") for n in names], fontsize=8)
+    ax.set_ylim(len(names) - 0.5, -0.5)
+    seeds = {r.seed for r in recs if r.policy in names}
+    for ref in references:
+        vals = [r.aoi_bs for r in recs if r.policy == ref and r.seed in seeds]
+        if vals:
+            st = style_of(ref)
+            ax.axvline(math.fsum(vals) / len(vals), color=st["color"], linestyle="--",
+                       linewidth=1.2, label=f"{st['label']} (same seeds)", zorder=2)
+    ax.set_xlabel(TIER["aoi_bs"])
+    ax.set_title("The learners and BenchMARL's algorithms, default scenario")
     ax.grid(True, axis="x", alpha=0.3)
     return _save(fig, out_stem)
 

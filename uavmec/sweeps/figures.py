@@ -111,6 +111,11 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                "Fig. 11: BS AoI vs L, FRL vs MADDPG on fresh seeds (100–104), PD-NOMA and OFDMA",
                lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
                ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False),
+    FigureSpec("fig12_benchmarl_baselines",
+               "Fig. 12: BenchMARL's MAPPO, IPPO, MADDPG and MASAC (their defaults, 2×128 MLPs) "
+               "at the quick budget and at 5× it, beside FRL, MADDPG, greedy and random, "
+               "default scenario, seeds 0–2",
+               lambda r, p: _plot().fig12_baselines(r, p), ("policy",)),
     FigureSpec("fig10_frl_ablation",
                "Fig. 10: FRL's ablations on fresh seeds (100–104), default scenario: one part "
                "removed at a time",
@@ -199,7 +204,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
     page = results_markdown(records, title=f"Results (profile `{profile}`)",
                             overhead_cfg=EnvConfig(), actor_presets=actor_presets(),
                             figures=figs)
-    learned = [r for r in records if r.algo in ("frl", "maddpg")]
+    learned = [r for r in records if r.extra.get("frames")]  # trained here or by a baseline
     compute_s = math.fsum(r.wall_s for r in records)
     command = meta.get("command") or (f"make reproduce-figures PROFILE={profile}` "
                                       f"(`python experiments/reproduce_figures.py profile={profile}")
@@ -226,7 +231,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
     for e, recs in by_experiment.items():
         missing = len(missing_all.get(e, ()))
         lines.append(f"| {e} | {len(recs)} | {len({r.seed for r in recs})} | "
-                     f"{sum(r.algo in ('frl', 'maddpg') for r in recs)} | {missing} |")
+                     f"{sum(bool(r.extra.get('frames')) for r in recs)} | {missing} |")
     lines.append("")
     for e, miss in missing_all.items():
         if miss:
