@@ -22,5 +22,6 @@ experiments:                 # per experiment, replacing its axes
   fig5_noma_vs_ofdma: ["env.hop2_subcarriers=1,3"]
   fig6_frl_vs_maddpg_l: ["env.hop2_subcarriers=1,3"]
   fig11_frl_vs_maddpg_l_fresh: ["env.hop2_subcarriers=1,3"]
-  fig8_policies_vs_k: ["env.num_devices=9,18", "learning=paper,paper_prior"]
+  fig8_policies_vs_k: ["env.num_devices=9,18", "learning=paper,paper_prior",
+                       "algo=frl,maddpg,greedy,static,random,bm_mappo"]
   fig12_benchmarl_baselines: ["algo=frl,greedy,random,bm_mappo,bm_maddpg"]  # one batch each

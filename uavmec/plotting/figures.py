@@ -467,9 +467,11 @@ def fig6_bs_aoi_vs_hop2_algos(records: Sequence[RunRecord], out_stem: str | Path
 def fig8_policies_vs_devices(records: Sequence[RunRecord], out_stem: str | Path, *,
                              policies: Sequence[str] = ("frl", "frl+prior", "maddpg",
                                                         "maddpg+prior", "greedy", "static",
-                                                        "random"),
+                                                        "random", "bm_mappo", "bm_ippo",
+                                                        "bm_maddpg", "bm_masac"),
                              where: Mapping[str, Any] | None = None) -> Paths:
-    """Fig. 8 (not in the paper): BS AoI vs K for every policy and the lower bound, one axis."""
+    """Fig. 8 (not in the paper): BS AoI vs K for every policy (BenchMARL's at the profile's
+    frames) and the lower bound, one axis."""
     recs = _select(records, where)
     fig, axes = _figure(1, width=5.4, height=4.0)
     if not _policy_curves(axes[0], recs, x="env.num_devices", policies=policies,

@@ -71,7 +71,7 @@ class FigureSpec:
 FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
     FigureSpec("fig1_rewards", "Fig. 1: return per training episode, FRL vs MADDPG",
                lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg"), references=REFS),
-               ("policy",)),
+               ("policy",), table_note="Its runs are in fig. 12's table."),
     FigureSpec("fig2_trajectories", "Fig. 2: FRL UAV trajectories, K = 9 and K = 18",
                lambda r, p: _plot().fig2_trajectories(r, p, num_devices=(9, 18), algos=("frl",)),
                ("policy", "env.num_devices")),
@@ -104,7 +104,7 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                ("policy",)),
     FigureSpec("fig8_policies_vs_k",
                "Fig. 8: BS AoI vs K, every policy (FRL, FRL + prior, MADDPG, MADDPG + prior, "
-               "greedy, static, random) and the bound",
+               "greedy, static, random, BenchMARL's MAPPO, IPPO, MADDPG, MASAC) and the bound",
                lambda r, p: _plot().fig8_policies_vs_devices(r, p),
                ("policy", "env.num_devices"), table_uav=False),
     FigureSpec("fig11_frl_vs_maddpg_l_fresh",
@@ -115,7 +115,7 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                "Fig. 12: BenchMARL's MAPPO, IPPO, MADDPG and MASAC (their defaults, 2×128 MLPs) "
                "at the quick budget and at 5× it, beside FRL, MADDPG, greedy and random, "
                "default scenario, seeds 0–2",
-               lambda r, p: _plot().fig12_baselines(r, p), ("policy",)),
+               lambda r, p: _plot().fig12_baselines(r, p), ("policy",), table_uav=False),
     FigureSpec("fig10_frl_ablation",
                "Fig. 10: FRL's ablations on fresh seeds (100–104), default scenario: one part "
                "removed at a time",
