@@ -35,8 +35,10 @@ setup-benchmarl: $(STAMP_BM)
 test: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q
 
+# the whole default suite on the extra's version set (tests/test_benchmarl.py's tests run
+# only here; everything else must pass beside BenchMARL too)
 test-benchmarl: $(STAMP_BM)
-	WANDB_MODE=disabled $(PY_BM) -m pytest -q tests/test_benchmarl.py
+	WANDB_MODE=disabled $(PY_BM) -m pytest -q
 
 test-slow: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q -m slow
