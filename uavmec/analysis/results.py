@@ -79,9 +79,11 @@ __all__ = [
 SCHEMA_VERSION = 1
 ALGOS = ("frl", "maddpg", "random", "greedy", "static", "greedy_obs")
 """The built-in policies; a record may also name any policy of :mod:`uavmec.registry`."""
-POLICIES = ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static", "random")
+POLICIES = ("frl", "frl+prior", "maddpg", "maddpg+prior", "greedy", "static", "random",
+            "bm_mappo", "bm_mappo[5x]", "bm_ippo", "bm_ippo[5x]", "bm_maddpg", "bm_maddpg[5x]",
+            "bm_masac", "bm_masac[5x]")
 """Policy names of :func:`policy_of`, in table order (a prior other than greedy reads
-``<algo>+<prior>-prior``)."""
+``<algo>+<prior>-prior``; BenchMARL's baselines last, each beside its 5× budget)."""
 _DEFAULT_ENV = EnvConfig().to_dict()
 
 
