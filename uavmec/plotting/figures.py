@@ -737,8 +737,8 @@ def results_markdown(records: Sequence[RunRecord], *, title: str = "Results",
 
     del algos
     lines = [f"# {title}", "",
-             f"Measured on {len(records)} run records "
-             f"({', '.join(f'{a}: {n}' for a, n in _count_policies(records))}). "
+             f"Measured on {len(records)} run records of {len(_count_policies(records))} "
+             "policies. "
              "Each claim row compares side a with side b on BS AoI: effect 1 − AoI_a / AoI_b "
              "(+10 % = a is 10 % lower), 95 % confidence interval over seeds — paired by "
              "seed on the same episodes (mean of per-seed ratios, paired t-test), Welch where "

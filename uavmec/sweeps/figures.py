@@ -71,7 +71,7 @@ class FigureSpec:
 FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
     FigureSpec("fig1_rewards", "Fig. 1: return per training episode, FRL vs MADDPG",
                lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg"), references=REFS),
-               ("policy",), table_note="Its runs are in fig. 12's table."),
+               ("policy",)),
     FigureSpec("fig2_trajectories", "Fig. 2: FRL UAV trajectories, K = 9 and K = 18",
                lambda r, p: _plot().fig2_trajectories(r, p, num_devices=(9, 18), algos=("frl",)),
                ("policy", "env.num_devices")),
@@ -112,10 +112,12 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
                ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False),
     FigureSpec("fig12_benchmarl_baselines",
-               "Fig. 12: BenchMARL's MAPPO, IPPO, MADDPG and MASAC (their defaults, 2×128 MLPs) "
-               "at the quick budget and at 5× it, beside FRL, MADDPG, greedy and random, "
-               "default scenario, seeds 0–2",
-               lambda r, p: _plot().fig12_baselines(r, p), ("policy",), table_uav=False),
+               "Fig. 12: BenchMARL's MAPPO, IPPO, MADDPG, MASAC (defaults, 2×128 MLPs) at the "
+               "quick budget and 5× it, beside FRL and MADDPG, default scenario, seeds 0–2",
+               lambda r, p: _plot().fig12_baselines(r, p), ("policy",),
+               table_note="Its numbers are the `bm_*` rows of the default-scenario table "
+                          "(seeds 0–2, ratios per seed) and fig. 1's table (FRL, MADDPG, "
+                          "greedy and random on the same seeds)."),
     FigureSpec("fig10_frl_ablation",
                "Fig. 10: FRL's ablations on fresh seeds (100–104), default scenario: one part "
                "removed at a time",
