@@ -165,7 +165,7 @@ def test_results_markdown_states_claims_with_verdicts(small, tmp_path):
     assert "| a vs b |" not in text and "FRL vs MADDPG |" not in text
     for want in ("FRL ≈ 38 % better", "UAV compute ≈ 28 % better at high load",
                  "relay-only better below ≈ 16 devices", "NOMA better", "### Model claims",
-                 "### Learner claims", "frl: 8, maddpg: 2, greedy: 1",
+                 "### Learner claims", "Measured on 11 run records of 3 policies.",
                  "![Fig. 3](figures/fig3.png)", "| BS / random | BS / greedy |"):
         assert want in text, want
     assert text.count("| **inconclusive** |") == 3  # the three two-seed rows above
