@@ -518,6 +518,15 @@ def fig10_frl_ablation(records: Sequence[RunRecord], out_stem: str | Path, *, ba
                    for n in names], fontsize=8)
     ax.set_ylim(len(names) - 0.5, -0.5)
     seeds = set().union(*(v.keys() for v in values.values())) if values else set()
+    _forest_finish(ax, recs, seeds=seeds, references=references,
+                   title="FRL with one part removed")
+    return _save(fig, out_stem)
+
+
+def _forest_finish(ax, recs: Sequence[RunRecord], *, seeds: set[int],
+                   references: Sequence[str], title: str) -> None:
+    """A forest plot's reference policies (their mean BS AoI on ``seeds``, vertical dashed
+    lines), x label, title and grid."""
     for ref in references:
         vals = [r.aoi_bs for r in recs if r.policy == ref and r.seed in seeds]
         if vals:
@@ -525,9 +534,8 @@ def fig10_frl_ablation(records: Sequence[RunRecord], out_stem: str | Path, *, ba
             ax.axvline(math.fsum(vals) / len(vals), color=st["color"], linestyle="--",
                        linewidth=1.2, label=f"{st['label']} (same seeds)", zorder=2)
     ax.set_xlabel(TIER["aoi_bs"])
-    ax.set_title("FRL with one part removed")
+    ax.set_title(title)
     ax.grid(True, axis="x", alpha=0.3)
-    return _save(fig, out_stem)
 
 
 BASELINE_ORDER = ("frl", "maddpg", "bm_mappo", "bm_ippo", "bm_maddpg", "bm_masac",
@@ -562,16 +570,9 @@ def fig12_baselines(records: Sequence[RunRecord], out_stem: str | Path, *,
                   [style_of(n.split("[", 1)[0])["label"] + (" 5× frames" if n.endswith("[5x]")
                                                            else "") for n in names], fontsize=8)
     ax.set_ylim(len(names) - 0.5, -0.5)
-    seeds = {r.seed for r in recs if r.policy in names}
-    for ref in references:
-        vals = [r.aoi_bs for r in recs if r.policy == ref and r.seed in seeds]
-        if vals:
-            st = style_of(ref)
-            ax.axvline(math.fsum(vals) / len(vals), color=st["color"], linestyle="--",
-                       linewidth=1.2, label=f"{st['label']} (same seeds)", zorder=2)
-    ax.set_xlabel(TIER["aoi_bs"])
-    ax.set_title("The learners and BenchMARL's algorithms, default scenario")
-    ax.grid(True, axis="x", alpha=0.3)
+    _forest_finish(ax, recs, seeds={r.seed for r in recs if r.policy in names},
+                   references=references,
+                   title="The learners and BenchMARL's algorithms, default scenario")
     return _save(fig, out_stem)
 
 

@@ -462,6 +462,19 @@ def _train_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: str
                **out["learner"].counters(), "machine": _machine()})
 
 
+def _evaluated_record(spec: RunSpec, res: Mapping[str, Any], *, wall_s: float, experiment: str,
+                      extra: dict[str, Any]) -> RunRecord:
+    """The record of a policy evaluated without a training history here (a heuristic, another
+    framework's baseline): :func:`~uavmec.training.evaluation.evaluate_policy`'s ``res``."""
+    return make_record(
+        algo=spec.algo, seed=spec.seed, cfg=spec.env, aoi_uav=res["aoi_uav"],
+        aoi_bs=res["aoi_bs"], per_device_aoi_bs=res["per_device_aoi_bs"],
+        per_device_aoi_uav=res["per_device_aoi_uav"],
+        eval_rewards={"uav": res["reward_uav"], "bs": res["reward_bs"]},
+        trajectory=_compact_trajectory(res.get("trajectory")), eval_episodes=spec.eval_episodes,
+        wall_s=wall_s, tag=experiment, extra=extra)
+
+
 def _heuristic_record(spec: RunSpec, cfg: DictConfig, experiment: str) -> RunRecord:
     from uavmec.training.evaluation import evaluate_policy
     from uavmec.policies import make_heuristic
@@ -471,13 +484,8 @@ def _heuristic_record(spec: RunSpec, cfg: DictConfig, experiment: str) -> RunRec
     policy = make_heuristic(spec.algo, spec.env, seed=eval_seed)
     res = evaluate_policy(policy, spec.env, episodes=spec.eval_episodes, seed=eval_seed,
                           device=str(cfg.get("device", "cpu")), keep_trajectory=True)
-    return make_record(
-        algo=spec.algo, seed=spec.seed, cfg=spec.env, aoi_uav=res["aoi_uav"],
-        aoi_bs=res["aoi_bs"], per_device_aoi_bs=res["per_device_aoi_bs"],
-        per_device_aoi_uav=res["per_device_aoi_uav"],
-        eval_rewards={"uav": res["reward_uav"], "bs": res["reward_bs"]},
-        trajectory=_compact_trajectory(res.get("trajectory")), eval_episodes=spec.eval_episodes,
-        wall_s=time.perf_counter() - t0, tag=experiment,
+    return _evaluated_record(
+        spec, res, wall_s=time.perf_counter() - t0, experiment=experiment,
         extra={"key": spec.key, "eval_seed": eval_seed,
                "delivered_per_episode": res["delivered_per_episode"],
                "collisions_per_episode": res.get("collisions_per_episode"),
@@ -513,13 +521,8 @@ def _baseline_record(spec: RunSpec, cfg: DictConfig, run_dir: Path, experiment: 
                  eval_seed_offset=spec.eval_seed_offset, run_dir=run_dir,
                  device=str(cfg.get("device", "cpu")))
     final = out["final"]
-    return make_record(
-        algo=spec.algo, seed=spec.seed, cfg=spec.env, aoi_uav=final["aoi_uav"],
-        aoi_bs=final["aoi_bs"], per_device_aoi_bs=final["per_device_aoi_bs"],
-        per_device_aoi_uav=final["per_device_aoi_uav"],
-        eval_rewards={"uav": final["reward_uav"], "bs": final["reward_bs"]},
-        trajectory=_compact_trajectory(final.get("trajectory")), eval_episodes=spec.eval_episodes,
-        wall_s=float(out["wall_s"]), tag=experiment,
+    return _evaluated_record(
+        spec, final, wall_s=float(out["wall_s"]), experiment=experiment,
         extra={"key": spec.key, "options": spec.algo_config, "profile": spec.profile.get("name"),
                "eval_seed": spec.seed + spec.eval_seed_offset, "frames": out["frames"],
                "iterations": out["iterations"], "framework_config": out["config"],
