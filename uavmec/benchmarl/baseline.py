@@ -19,7 +19,6 @@ from typing import Any
 
 import uavmec.benchmarl as ub
 from uavmec.env.config import EnvConfig
-from uavmec.training.evaluation import evaluate_policy
 
 __all__ = ["build", "train_and_evaluate"]
 
@@ -68,8 +67,8 @@ def train_and_evaluate(cfg: EnvConfig, *, algorithm: str, frames: int, hidden: t
     """Train BenchMARL's ``algorithm`` on ``cfg`` for ``frames`` (rounded up to its batch),
     then evaluate it on the project's evaluation episodes of ``seed``.
 
-    Returns ``final`` (:func:`~uavmec.training.evaluation.evaluate_policy`'s result, with the
-    trajectory of episode 0), ``history`` (the callback's evaluations during training),
+    Returns ``final`` (:func:`~uavmec.benchmarl.evaluation.evaluate_on_project_episodes`'s
+    result, with the trajectory of episode 0), ``history`` (the callback's evaluations during training),
     ``frames`` and ``iterations`` done, ``wall_s`` (training and final evaluation, s) and
     ``config`` (BenchMARL's resolved algorithm and experiment settings that differ from
     nothing the job sets: what the record states)."""
@@ -81,9 +80,10 @@ def train_and_evaluate(cfg: EnvConfig, *, algorithm: str, frames: int, hidden: t
                                  eval_seed_offset=eval_seed_offset, run_dir=run_dir,
                                  device=device)
     experiment.run()
-    eval_seed = int(seed) + int(eval_seed_offset)
-    final = evaluate_policy(experiment.policy, cfg, episodes=eval_episodes, seed=eval_seed,
-                            device=str(device), keep_trajectory=True)
+    final = ub.evaluate_on_project_episodes(experiment.policy, cfg, seed=seed,
+                                            episodes=eval_episodes,
+                                            eval_seed_offset=eval_seed_offset,
+                                            device=str(device), keep_trajectory=True)
 
     def plain(obj: Any) -> dict[str, Any]:
         return {k: v for k, v in dataclasses.asdict(obj).items()

@@ -36,13 +36,15 @@ SUMMARY_KEYS = ("aoi_bs", "aoi_uav", "delivered_per_episode", "collisions_per_ep
 def evaluate_on_project_episodes(policy: TensorDictModuleBase, cfg: EnvConfig, *, seed: int,
                                  episodes: int = EVAL_EPISODES,
                                  eval_seed_offset: int = EVAL_SEED_OFFSET,
-                                 device: str = "cpu") -> dict[str, Any]:
+                                 device: str = "cpu",
+                                 keep_trajectory: bool = False) -> dict[str, Any]:
     """``policy`` (any TensorDictModule writing ``("uav","action")`` and ``("bs","action")``,
     e.g. a BenchMARL experiment's ``experiment.policy``) on the project's evaluation
-    episodes of ``seed``: :func:`~uavmec.training.evaluation.evaluate_policy`'s result plus
-    ``seed`` and ``eval_seed``."""
+    episodes of ``seed``: :func:`~uavmec.training.evaluation.evaluate_policy`'s result (with
+    episode 0's trajectory where ``keep_trajectory``) plus ``seed`` and ``eval_seed``."""
     eval_seed = int(seed) + int(eval_seed_offset)
-    out = evaluate_policy(policy, cfg, episodes=episodes, seed=eval_seed, device=str(device))
+    out = evaluate_policy(policy, cfg, episodes=episodes, seed=eval_seed, device=str(device),
+                          keep_trajectory=keep_trajectory)
     return {**out, "seed": int(seed), "eval_seed": eval_seed}
 
 

@@ -187,6 +187,13 @@ def _rel(path: Path, start: Path) -> str:
     return os.path.relpath(path, start).replace(os.sep, "/")
 
 
+def _trained(record: RunRecord) -> bool:
+    """Whether a record's policy was trained (here, or by another framework's baseline)."""
+    from uavmec import registry
+
+    return registry.kind_of(record.algo) in ("learned", "baseline")
+
+
 def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str,
                  figure_paths: Mapping[str, Paths], docs_path: Path,
                  meta: Mapping[str, Any] | None = None,
@@ -206,7 +213,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
     page = results_markdown(records, title=f"Results (profile `{profile}`)",
                             overhead_cfg=EnvConfig(), actor_presets=actor_presets(),
                             figures=figs)
-    learned = [r for r in records if r.extra.get("frames")]  # trained here or by a baseline
+    learned = [r for r in records if _trained(r)]
     compute_s = math.fsum(r.wall_s for r in records)
     command = meta.get("command") or (f"make reproduce-figures PROFILE={profile}` "
                                       f"(`python experiments/reproduce_figures.py profile={profile}")
@@ -233,7 +240,7 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
     for e, recs in by_experiment.items():
         missing = len(missing_all.get(e, ()))
         lines.append(f"| {e} | {len(recs)} | {len({r.seed for r in recs})} | "
-                     f"{sum(bool(r.extra.get('frames')) for r in recs)} | {missing} |")
+                     f"{sum(map(_trained, recs))} | {missing} |")
     lines.append("")
     for e, miss in missing_all.items():
         if miss:
