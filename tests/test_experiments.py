@@ -58,7 +58,7 @@ EXPECTED = {
     "fig8_policies_vs_k": (("num_devices",),
                            set(itertools.product(("frl", "frl+prior", "maddpg", "maddpg+prior",
                                                   "greedy", "static", "random", "bm_mappo",
-                                                  "bm_ippo"),
+                                                  "bm_ippo", "bm_maddpg", "bm_masac"),
                                                  (9, 15, 18), SEEDS))),
 }
 TINY = ["env.num_devices=4", "env.num_uavs=2", "env.episode_slots=12", "profile=smoke",
@@ -148,11 +148,11 @@ def test_identical_runs_share_a_key(plan):
     # heuristics are fig. 1's)
     assert key("fig12_benchmarl_baselines", "frl", 1) == key("fig1_rewards", "frl", 1)
     baselines = [j for j in unique.values() if j.spec.kind == "baseline"]
-    # fig. 8 adds MAPPO and IPPO at the profile's frames at K = 9 and 18 (2 × 2 × 3; K = 15:
-    # fig. 12's)
+    # fig. 8 adds MAPPO, IPPO, MADDPG and MASAC at the profile's frames at K = 9 and 18
+    # (4 × 2 × 3; K = 15: fig. 12's)
     assert key("fig8_policies_vs_k", "bm_ippo", 2, num_devices=15) == key(
         "fig12_benchmarl_baselines", "bm_ippo", 2)
-    assert len(unique) == 219 + 36 + 35 + 25 + 100 + 24 + 12 and len(baselines) == 36
+    assert len(unique) == 219 + 36 + 35 + 25 + 100 + 24 + 24 and len(baselines) == 48
     assert len(policies) == 93 + 20 + 25 + 50
     ablated = {f"frl/{n}": 5 for n in ("no_local_critics", "one_global_critic", "no_federation",
                                         "independent_init", "policy_delay_1")}
@@ -412,7 +412,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
                  "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
                  "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "451 unique runs (224 trained" in text  # figs. 12 and 8 add 36 BenchMARL trainings
+    assert "463 unique runs (236 trained" in text  # figs. 12 and 8 add 48 BenchMARL trainings
     # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
     # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
     # subcarriers lower, more devices higher) except "relay-only better below 16"

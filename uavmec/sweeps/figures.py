@@ -104,7 +104,7 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                ("policy",)),
     FigureSpec("fig8_policies_vs_k",
                "Fig. 8: BS AoI vs K, every policy (FRL, FRL + prior, MADDPG, MADDPG + prior, "
-               "greedy, static, random, BenchMARL's MAPPO and IPPO) and the bound",
+               "greedy, static, random, 4 BenchMARL baselines) and the bound",
                lambda r, p: _plot().fig8_policies_vs_devices(r, p),
                ("policy", "env.num_devices"), table_uav=False),
     FigureSpec("fig11_frl_vs_maddpg_l_fresh",
