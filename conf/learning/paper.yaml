@@ -21,6 +21,7 @@ critic_warmup: 0          # critic updates before the first actor update
 policy_delay: 2           # d: critic updates per actor update (SPEC §10), the same for both algorithms
 score_head: mlp           # mlp (K score outputs) | shared (one per-device head) | cell (shared + "in my Voronoi cell")
 move_head: mlp            # mlp | attend | cell (with score_head=shared|cell: move toward a learned soft choice of devices)
+bs_head: mlp              # mlp | shared (the BS scores and CPU weights from one head per UAV on its own features)
 prior: none               # none | greedy | static: the actors are residuals on that heuristic
 prior_scale: 0.5          # β: the residual's range, a = clip(a_prior + β·tanh(f(o)), ±1)
 learn: all                # all, or a list of move, score, power, weight, cpu, bs_score, bs_cpu (with a prior)

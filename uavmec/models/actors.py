@@ -240,6 +240,54 @@ class SharedScoreUavNet(nn.Module):
         return torch.cat([move, scores, rest[..., 2:]], dim=-1)
 
 
+class SharedBsNet(nn.Module):
+    """BS actor body that treats the UAVs alike (``bs_head=shared``): one small MLP for every
+    (UAV, subcarrier) score and one for every UAV's CPU weight (SPEC §9 BS layout).
+
+    Score s_{m,l} = g(gain_{m,l}, interference_{m,l}, backlogs_m, c) and CPU weight
+    u_m = h(mean_l gain_{m,l}, mean_l interference_{m,l}, backlogs_m, c): ``backlogs_m``
+    the stage-1, 2, 3 backlogs of UAV m in the BS observation, ``c`` a context invariant to
+    the UAV order (the mean of those per-UAV features, the mean A^B and t/T). Permuting the
+    UAVs permutes the outputs. An MLP over the whole observation gives every UAV its own
+    bias, so its untrained scores are a fixed priority order among the UAVs; on one hop-2
+    subcarrier that order starves the UAVs ranked last. Here the order comes from each
+    UAV's own features.
+    Returns pre-activations ``[*, 1, M·L + M]``.
+    """
+
+    def __init__(self, env_cfg: EnvConfig, *, hidden: int = 32, activation: type[nn.Module],
+                 device: torch.device | str | None = None) -> None:
+        super().__init__()
+        self.m, self.k, self.l = env_cfg.num_uavs, env_cfg.num_devices, env_cfg.hop2_subcarriers
+        n_ctx = 5 + 2
+        self.score = nn.Sequential(nn.Linear(5 + n_ctx, hidden, device=device), activation(),
+                                   nn.Linear(hidden, 1, device=device))
+        self.cpu_head = nn.Sequential(nn.Linear(5 + n_ctx, hidden, device=device), activation(),
+                                 nn.Linear(hidden, 1, device=device))
+
+    def last_layers(self) -> list[torch.Tensor]:
+        """Parameters of the output layers (zeroed for a residual policy)."""
+        return [self.score[-1].weight, self.score[-1].bias, self.cpu_head[-1].weight, self.cpu_head[-1].bias]
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        m, k, l_ = self.m, self.k, self.l
+        x = obs[..., 0, :]                                                  # [*, O_B]
+        gain = x[..., k:k + m * l_].unflatten(-1, (m, l_))                  # [*, M, L]
+        interf = x[..., k + m * l_:k + 2 * m * l_].unflatten(-1, (m, l_))
+        start = k + 2 * m * l_
+        backlog = x[..., start:start + 3 * m].unflatten(-1, (3, m)).transpose(-1, -2)  # [*, M, 3]
+        per_uav = torch.cat([gain.mean(-1, keepdim=True), interf.mean(-1, keepdim=True),
+                             backlog], -1)                                  # [*, M, 5]
+        ctx = torch.cat([per_uav.mean(-2), x[..., :k].mean(-1, keepdim=True), x[..., -1:]], -1)
+        per_sub = torch.cat([gain.unsqueeze(-1), interf.unsqueeze(-1),
+                             backlog.unsqueeze(-2).expand(*gain.shape, 3)], -1)  # [*, M, L, 5]
+        c_sub = ctx.unsqueeze(-2).unsqueeze(-2).expand(*gain.shape, ctx.shape[-1])
+        scores = self.score(torch.cat([per_sub, c_sub], -1)).squeeze(-1)    # [*, M, L]
+        c_uav = ctx.unsqueeze(-2).expand(*per_uav.shape[:-1], ctx.shape[-1])
+        cpu = self.cpu_head(torch.cat([per_uav, c_uav], -1)).squeeze(-1)          # [*, M]
+        return torch.cat([scores.flatten(-2), cpu], -1).unsqueeze(-2)
+
+
 def own_cell(obs: torch.Tensor, feats: torch.Tensor, k: int, m: int) -> torch.Tensor:
     """``[*, M, K]`` bool: device k lies in UAV m's Voronoi cell, from m's own observation.
 
@@ -304,7 +352,7 @@ def _mlp_last_layer(mlp: StackedMLP) -> list[torch.Tensor]:
 
 
 def _last_layers(body: nn.Module) -> list[torch.Tensor]:
-    if isinstance(body, SharedScoreUavNet):
+    if isinstance(body, (SharedScoreUavNet, SharedBsNet)):
         return body.last_layers()
     return _mlp_last_layer(body)
 
@@ -369,11 +417,18 @@ def make_uav_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
 
 def make_bs_actor(env_cfg: EnvConfig, *, net: NetworkConfig,
                   device: torch.device | str | None = None, prior: str = "none",
-                  prior_scale: float = 0.5, mask: torch.Tensor | None = None
-                  ) -> TensorDictModule:
-    """μ_BS(o_BS): ``("bs","observation") [*,1,O_B] -> ("bs","action") [*,1,A_B]``."""
-    body = _multi_mlp(n_in=env_cfg.bs_obs_dim, n_out=env_cfg.bs_action_dim, n_agents=1,
-                      hidden=net.actor_hidden, activation=net.activation_class, device=device)
+                  prior_scale: float = 0.5, mask: torch.Tensor | None = None,
+                  bs_head: str = "mlp") -> TensorDictModule:
+    """μ_BS(o_BS): ``("bs","observation") [*,1,O_B] -> ("bs","action") [*,1,A_B]``;
+    ``bs_head``: ``"mlp"`` (one MLP on the observation) or ``"shared"`` (:class:`SharedBsNet`)."""
+    if bs_head == "mlp":
+        body: nn.Module = _multi_mlp(n_in=env_cfg.bs_obs_dim, n_out=env_cfg.bs_action_dim,
+                                     n_agents=1, hidden=net.actor_hidden,
+                                     activation=net.activation_class, device=device)
+    elif bs_head == "shared":
+        body = SharedBsNet(env_cfg, activation=net.activation_class, device=device)
+    else:
+        raise ValueError(f"bs_head must be mlp or shared, got {bs_head!r}")
     residual = prior != "none"
     module = ActionHead(body, residual=residual, scale=prior_scale,
                         mask=None if mask is None else mask.to(device))
@@ -394,8 +449,8 @@ def make_joint_policy(uav_actor: TensorDictModule, bs_actor: TensorDictModule) -
 def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
                 device: torch.device | str | None = None, score_head: str = "mlp",
                 move_head: str = "mlp", prior: str = "none", prior_scale: float = 0.5,
-                learn: tuple[str, ...] | list[str] | str = "all", score_centring: bool = False
-                ) -> tuple[TensorDictModule, TensorDictModule]:
+                learn: tuple[str, ...] | list[str] | str = "all", score_centring: bool = False,
+                bs_head: str = "mlp") -> tuple[TensorDictModule, TensorDictModule]:
     """``(uav_actor, bs_actor)`` freshly initialised (options: see :func:`make_uav_actor`)."""
     if prior == "none" and learn not in ("all", ["all"], ("all",)):
         raise ValueError("learning.learn restricts what the actor controls on top of a prior; "
@@ -405,4 +460,4 @@ def make_actors(env_cfg: EnvConfig, *, net: NetworkConfig,
                            move_head=move_head, prior=prior, prior_scale=prior_scale, mask=uav_mask,
                            score_centring=score_centring),
             make_bs_actor(env_cfg, net=net, device=device, prior=prior,
-                          prior_scale=prior_scale, mask=bs_mask))
+                          prior_scale=prior_scale, mask=bs_mask, bs_head=bs_head))

@@ -49,6 +49,7 @@ __all__ = ["ADDED_OPTIONS", "REMOVED_OPTIONS", "KEY_SCHEMA", "stable_section", "
 ADDED_OPTIONS: dict[str, Any] = {
     # dotted path: neutral value (the behaviour before the option existed) — added in
     "algo.compile_update": False,  # 76bd65f, 2026-12-18: torch.compile of both losses
+    "options.bs_head": "mlp",            # issue 26: the BS actor's per-UAV head
 }
 """Options added after key version 1, each with the value that reproduces the code before it."""
 

@@ -61,6 +61,7 @@ class LearningConfig:
     policy_delay: int     # the same for every algorithm: equal actor updates
     score_head: str
     move_head: str
+    bs_head: str          # mlp | shared (one head per UAV for the BS's scores and CPU weights)
     prior: str
     prior_scale: float
     learn: Any            # "all" or a list of action parts

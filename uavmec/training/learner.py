@@ -487,7 +487,7 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
     actor_options = {"score_head": hp["score_head"], "move_head": hp["move_head"],
                      "prior": hp["prior"],
                      "prior_scale": float(hp["prior_scale"]), "learn": hp["learn"],
-                     "score_centring": bool(hp["score_centring"])}
+                     "score_centring": bool(hp["score_centring"]), "bs_head": str(hp["bs_head"])}
     common = {"critic_layernorm": bool(hp["critic_layernorm"]),
               "critic_move_features": bool(hp["critic_move_features"]),
               "critic_afterstate": bool(hp["critic_afterstate"]),
