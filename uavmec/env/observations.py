@@ -138,6 +138,15 @@ def uav_observed_positions(cfg: EnvConfig, obs: Tensor) -> tuple[Tensor, Tensor,
     return own, rel + own.unsqueeze(-2), uavs
 
 
+def bs_observed_channel(cfg: EnvConfig, obs: Tensor) -> tuple[Tensor, Tensor]:
+    """Hop-2 channel entries the BS reads from its observation ``[*, 1, O_B]``: gain and SIC
+    interference of every (UAV, subcarrier), each ``[*, M, L]`` on the log scale of
+    :func:`bs_observation`."""
+    m, k, l_sub = cfg.num_uavs, cfg.num_devices, cfg.hop2_subcarriers
+    flat = obs[..., 0, k:k + 2 * m * l_sub]
+    return flat[..., :m * l_sub].unflatten(-1, (m, l_sub)), flat[..., m * l_sub:].unflatten(-1, (m, l_sub))
+
+
 def bs_observed_backlogs(cfg: EnvConfig, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
     """Per-UAV backlogs the BS reads from its observation ``[*, 1, O_B]``: stage-1 and
     stage-3 cycles / mean C, stage-2 bits / mean D, each ``[*, M]`` (see :func:`backlogs`)."""

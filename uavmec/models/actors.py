@@ -21,7 +21,8 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 
 from uavmec.env.config import EnvConfig
-from uavmec.env.observations import uav_device_features
+from uavmec.env.observations import (bs_observed_backlogs, bs_observed_channel,
+                                     uav_device_features)
 from uavmec.models.stacked import StackedMLP
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
@@ -258,33 +259,32 @@ class SharedBsNet(nn.Module):
     def __init__(self, env_cfg: EnvConfig, *, hidden: int = 32, activation: type[nn.Module],
                  device: torch.device | str | None = None) -> None:
         super().__init__()
-        self.m, self.k, self.l = env_cfg.num_uavs, env_cfg.num_devices, env_cfg.hop2_subcarriers
-        n_ctx = 5 + 2
-        self.score = nn.Sequential(nn.Linear(5 + n_ctx, hidden, device=device), activation(),
+        self.cfg = env_cfg
+        n_in = 5 + 5 + 2        # own entries, their mean over the UAVs, mean A^B and t/T
+        self.score = nn.Sequential(nn.Linear(n_in, hidden, device=device), activation(),
                                    nn.Linear(hidden, 1, device=device))
-        self.cpu_head = nn.Sequential(nn.Linear(5 + n_ctx, hidden, device=device), activation(),
-                                 nn.Linear(hidden, 1, device=device))
+        self.cpu_head = nn.Sequential(nn.Linear(n_in, hidden, device=device), activation(),
+                                      nn.Linear(hidden, 1, device=device))
 
     def last_layers(self) -> list[torch.Tensor]:
         """Parameters of the output layers (zeroed for a residual policy)."""
-        return [self.score[-1].weight, self.score[-1].bias, self.cpu_head[-1].weight, self.cpu_head[-1].bias]
+        return [self.score[-1].weight, self.score[-1].bias,
+                self.cpu_head[-1].weight, self.cpu_head[-1].bias]
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        m, k, l_ = self.m, self.k, self.l
-        x = obs[..., 0, :]                                                  # [*, O_B]
-        gain = x[..., k:k + m * l_].unflatten(-1, (m, l_))                  # [*, M, L]
-        interf = x[..., k + m * l_:k + 2 * m * l_].unflatten(-1, (m, l_))
-        start = k + 2 * m * l_
-        backlog = x[..., start:start + 3 * m].unflatten(-1, (3, m)).transpose(-1, -2)  # [*, M, 3]
+        k = self.cfg.num_devices
+        gain, interf = bs_observed_channel(self.cfg, obs)                   # [*, M, L] each
+        backlog = torch.stack(bs_observed_backlogs(self.cfg, obs), -1)      # [*, M, 3]
         per_uav = torch.cat([gain.mean(-1, keepdim=True), interf.mean(-1, keepdim=True),
                              backlog], -1)                                  # [*, M, 5]
-        ctx = torch.cat([per_uav.mean(-2), x[..., :k].mean(-1, keepdim=True), x[..., -1:]], -1)
+        ctx = torch.cat([per_uav.mean(-2), obs[..., 0, :k].mean(-1, keepdim=True),
+                         obs[..., 0, -1:]], -1)
         per_sub = torch.cat([gain.unsqueeze(-1), interf.unsqueeze(-1),
                              backlog.unsqueeze(-2).expand(*gain.shape, 3)], -1)  # [*, M, L, 5]
         c_sub = ctx.unsqueeze(-2).unsqueeze(-2).expand(*gain.shape, ctx.shape[-1])
         scores = self.score(torch.cat([per_sub, c_sub], -1)).squeeze(-1)    # [*, M, L]
         c_uav = ctx.unsqueeze(-2).expand(*per_uav.shape[:-1], ctx.shape[-1])
-        cpu = self.cpu_head(torch.cat([per_uav, c_uav], -1)).squeeze(-1)          # [*, M]
+        cpu = self.cpu_head(torch.cat([per_uav, c_uav], -1)).squeeze(-1)   # [*, M]
         return torch.cat([scores.flatten(-2), cpu], -1).unsqueeze(-2)
 
 
