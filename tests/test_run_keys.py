@@ -183,10 +183,7 @@ def test_every_learned_record_states_every_option_it_ran():
         options = store.load(job.key).extra["options"]
         want = (set(_DEFAULTS[job.spec.algo]) - {"device", "seed"}) | {
             "name", "uav_reward", "shaping", "shaping_scale"}
-        # an option added after the record was made (uavmec.sweeps.keys.ADDED_OPTIONS) ran at
-        # its neutral value, the behaviour from before it existed: the record need not name it
-        added = {p.split(".", 1)[1] for p in K.ADDED_OPTIONS if p.startswith("options.")}
-        assert set(options) <= want and want - set(options) <= added, job.spec.label()
+        assert set(options) == want, job.spec.label()
         assert options["name"] == job.spec.algo
         # SPEC §10 (fair comparison): FRL with its local critics and one common
         # initialisation in every track, the same policy delay for both algorithms; an
