@@ -171,7 +171,8 @@ def _record(out: dict) -> dict:
     history = {k: v for k, v in out["history"].items() if k != "eval"}
     history["eval"] = [{k: v for k, v in e.items() if k != "wall_s"} for e in out["history"]["eval"]]
     return {"history": history, "final": out["final"], "frames": out["frames"],
-            "prefill_frames": out["prefill_frames"], "counters": out["learner"].counters()}
+            "prefill_frames": out["prefill_frames"], "counters": out["learner"].counters(),
+            "selection": out["selection"]}
 
 
 def _leaves(state, prefix: str = "") -> dict:
@@ -201,6 +202,8 @@ def _differing(a: dict, b: dict) -> list[str]:
     # centering's running mean, heuristic prefill and a critic warm-up; killed later
     ("maddpg", {"n_step": 3, "prior": "greedy", "reward_centering": True, "prefill_greedy": 1,
                 "critic_warmup": 20}, 6),
+    # model selection by validation: the best actors so far and the validations survive
+    ("frl", {"validation_every": 2, "validation_episodes": 3}, 6),
 ])
 def test_resumed_run_equals_the_uninterrupted_one(tmp_path, monkeypatch, algo, options, kill_at):
     """Killed after a checkpoint (mid-episode: 25 of 50 slots) and resumed, a run writes the

@@ -30,5 +30,7 @@ prefill_greedy: 0         # iterations of greedy (+ noise) episodes put in the r
 prefill_random: 0         # iterations of random episodes put in the replay before training
 shaping: none             # none | coverage: potential-based shaping of every training reward (a transform of the training env)
 shaping_scale: 1.0        # κ of the coverage potential (reward units per coverage radius)
+validation_every: 0       # model selection: every N iterations play validation episodes (their own seed stream, never the evaluation's) and keep the best actors; 0 = off (the last actors)
+validation_episodes: 8    # episodes of each validation
 use_local_critics: true   # FRL only: the local critics Q_i(o_i, a_i) of SPEC §10
 federation_init: common   # FRL only: common (every UAV actor starts from one init, FedAvg's broadcast; SPEC §10) | independent

@@ -31,6 +31,7 @@ from uavmec.io import atomic_write_json
 from uavmec.policies import HEURISTICS, make_heuristic  # HEURISTICS: the registry's heuristics
 from uavmec.provenance import provenance
 from uavmec.training.config import import_user_modules
+from uavmec.training.selection import selected_actors
 from uavmec.training.run_dirs import claim_run_dir, fresh_dir
 
 DEFAULT_EPISODES = 16
@@ -61,6 +62,9 @@ def _trained(cfg: DictConfig, device: str, seed: int | None, episodes: int | Non
                          "its checkpoint); drop the env overrides")
     ckpt, run_cfg, file = load_checkpoint(str(cfg.checkpoint))
     learner, env_cfg = restore_learner(run_cfg, ckpt["learner"], device=device)
+    actors = selected_actors(ckpt)
+    if actors is not None:  # the run's final evaluation used its validation-best actors
+        learner.load_actor_state(actors)
     run_seed = int(run_cfg["seed"])
     eval_seed = (run_seed + int(run_cfg["eval_seed_offset"]) if seed is None
                  else seed + offset)

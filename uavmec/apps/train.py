@@ -103,6 +103,7 @@ def main(cfg: DictConfig) -> dict:
         "frames_per_s": out["frames"] / max(out["wall_s"], 1e-9),
         "updates_per_s": learner.critic_updates / max(out["wall_s"], 1e-9),
         "eval_seed": out["eval_seed"], "eval_episodes": profile.eval_episodes,
+        "selection": out["selection"],
         "provenance": provenance(device),
     }
     write_metrics(run_dir, metrics)

@@ -50,6 +50,8 @@ ADDED_OPTIONS: dict[str, Any] = {
     # dotted path: neutral value (the behaviour before the option existed) — added in
     "algo.compile_update": False,  # 76bd65f, 2026-12-18: torch.compile of both losses
     "options.bs_head": "mlp",            # issue 26: the BS actor's per-UAV head
+    "options.validation_every": 0,       # issue 26: model selection by validation episodes (off)
+    "options.validation_episodes": 8,    # issue 26: its episodes
 }
 """Options added after key version 1, each with the value that reproduces the code before it."""
 

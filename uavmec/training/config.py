@@ -70,6 +70,8 @@ class LearningConfig:
     prefill_random: int
     shaping: str          # none | coverage: the training env's reward-shaping transform
     shaping_scale: float
+    validation_every: int     # model selection by validation episodes; 0 = the last actors
+    validation_episodes: int
     use_local_critics: bool   # FRL only
     federation_init: str      # FRL only
 

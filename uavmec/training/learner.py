@@ -147,6 +147,7 @@ class Learner:
         self.n_step = 1                              # n of the n-step returns in the replay
         self.prior = "none"                          # heuristic the actors are residual on
         self.prefill = {"greedy": 0, "random": 0}    # iterations of heuristic episodes in replay
+        self.validation = {"every": 0, "episodes": 8}  # model selection (0: the last actors)
         self.action_reg = float(action_reg)
         self.loss = loss
         self.policy_delay = policy_delay
@@ -246,6 +247,30 @@ class Learner:
         """``critic_updates``, ``actor_updates``, ``federation_rounds``."""
         return {"critic_updates": self.critic_updates, "actor_updates": self.actor_updates,
                 "federation_rounds": self.federation_rounds}
+
+    def actor_state(self) -> dict[str, torch.Tensor]:
+        """A copy of both online actors' parameters (what model selection keeps), by name."""
+        out = {}
+        for group in ("uav", "bs"):
+            params = getattr(self.loss, f"{group}_actor_params")
+            for key, leaf in params.items(include_nested=True, leaves_only=True):
+                name = ".".join(key) if isinstance(key, tuple) else key
+                out[f"{group}.{name}"] = leaf.detach().clone()
+        return out
+
+    @torch.no_grad()
+    def load_actor_state(self, state: Mapping[str, torch.Tensor]) -> None:
+        """Copy :meth:`actor_state` back into the online actors, in place (targets, critics
+        and optimizers untouched: the policy the run is evaluated with)."""
+        mine = self.actor_state()
+        if set(mine) != set(state):
+            raise ValueError("actor state does not match the actors: "
+                             f"{sorted(set(mine) ^ set(state))[:3]}")
+        for group in ("uav", "bs"):
+            params = getattr(self.loss, f"{group}_actor_params")
+            for key, leaf in params.items(include_nested=True, leaves_only=True):
+                name = ".".join(key) if isinstance(key, tuple) else key
+                leaf.data.copy_(state[f"{group}.{name}"])
 
     def state_dict(self) -> dict[str, Any]:
         """Networks and targets (the loss), both optimizers, the updater, the counters and the
@@ -476,9 +501,12 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
     for key in ("n_step",):
         if isinstance(hp[key], bool) or not isinstance(hp[key], int) or hp[key] < 1:
             raise ValueError(f"{key} must be an integer ≥ 1, got {hp[key]!r}")
-    for key in ("prefill_greedy", "prefill_random"):
+    for key in ("prefill_greedy", "prefill_random", "validation_every"):
         if isinstance(hp[key], bool) or not isinstance(hp[key], int) or hp[key] < 0:
             raise ValueError(f"{key} must be an integer ≥ 0 (iterations), got {hp[key]!r}")
+    v = hp["validation_episodes"]
+    if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+        raise ValueError(f"validation_episodes must be an integer ≥ 1, got {v!r}")
     if not 0.0 < float(hp["prior_scale"]) <= 2.0:
         raise ValueError(f"prior_scale must be in (0, 2], got {hp['prior_scale']}")
     if hp["critic_arch"] not in CRITIC_ARCHS:
@@ -515,4 +543,6 @@ def make_learner(algo: str, env_cfg: EnvConfig, *, net: NetworkConfig | str | Ma
     learner.n_step = int(hp["n_step"])
     learner.prior = str(hp["prior"])
     learner.prefill = {"greedy": int(hp["prefill_greedy"]), "random": int(hp["prefill_random"])}
+    learner.validation = {"every": int(hp["validation_every"]),
+                          "episodes": int(hp["validation_episodes"])}
     return learner

@@ -47,6 +47,7 @@ from uavmec.training.resume import (collector_state, load_collector_state, load_
                                     load_replay_state, load_rng_state, multistep_state,
                                     replay_state, rng_state)
 from uavmec.training.run_dirs import CHECKPOINT, run_config
+from uavmec.training.selection import ModelSelection, validation_seed
 
 
 def training_env_config(env_cfg: EnvConfig, algo: Mapping[str, Any]) -> EnvConfig:
@@ -371,6 +372,13 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
         on_start(run_dir)
 
     eval_seed = seed + eval_seed_offset
+    selection = ModelSelection(learner, every=learner.validation["every"],
+                               episodes=learner.validation["episodes"],
+                               seed=(validation_seed(seed, eval_seed_offset=eval_seed_offset)
+                                     if learner.validation["every"] else 0),
+                               last_iteration=profile.iterations)
+    if resume and ckpt_path.exists():
+        selection.load_state_dict(ckpt.get("selection"))
     t0 = time.perf_counter()
     env_seed = seed
     env = learning_env(env_cfg, learner.prior, options, num_envs=profile.num_envs,
@@ -458,6 +466,10 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                             logger.log_scalar(f"train/{k}", v, step=frames)
                 if it % profile.eval_every == 0 or it == profile.iterations:
                     evaluate(it)
+                if selection.due(it):
+                    selection.validate(it, lambda n, s: evaluate_policy(
+                        learner.policy, env_cfg, episodes=n, seed=s, device=device,
+                        prior=learner.prior))
                 stop = signals.pending is not None  # a later signal waits for the next iteration
                 if it % profile.checkpoint_every == 0 or it == profile.iterations or stop:
                     atomic_torch_save(ckpt_path, {
@@ -465,7 +477,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                         "learner": learner.state_dict(), "history": history, "frames": frames,
                         "wall_s": wall_before + time.perf_counter() - t0,
                         "torch_rng": torch.get_rng_state(), "env": env_cfg.to_dict(),
-                        "config": run_cfg,
+                        "config": run_cfg, "selection": selection.state_dict(),
                         "collection": {
                             "replay": replay_state(buffer), "prefill_frames": prefill_frames,
                             "env": env_base(env).runtime_state(),
@@ -487,13 +499,14 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
             load_rng_state(saved["rng"])
         if bar is not None:
             bar.close()
+        selection.select()  # the validation-best actors (off: the last ones)
         wall = wall_before + time.perf_counter() - t0
         final = evaluate_policy(learner.policy, env_cfg, episodes=profile.eval_episodes,
                                 seed=eval_seed, device=device, keep_trajectory=True,
                                 prior=learner.prior)
     return {"history": history, "final": final, "learner": learner, "wall_s": wall,
             "frames": frames, "eval_seed": eval_seed, "prefill_frames": prefill_frames,
-            "options": options}
+            "options": options, "selection": selection.summary() if selection.enabled else None}
 
 
 def write_metrics(run_dir: str | Path, metrics: Mapping[str, Any]) -> Path:
