@@ -143,6 +143,18 @@ def test_results_table_by_hand(small):
     assert "| quick | 64 | 10,134 | 30,720 | 972,864 |" in md
 
 
+def test_results_table_of_some_policies_keeps_their_ratios(small):
+    """``policies=`` drops the other policies' rows; the references' records still give the
+    per-seed ratios (a figure whose other rows are another figure's table)."""
+    md = F.results_table_markdown(small, by=("policy",), references=("greedy",),
+                                  policies=("maddpg",), where={"env.num_devices": 15,
+                                                               "env.uav_compute": True,
+                                                               "env.noma_users": 2})
+    rows = [line for line in md.splitlines() if line.startswith("| ") and "policy" not in line]
+    assert len(rows) == 1 and rows[0].startswith("| maddpg |")
+    assert rows[0].endswith("| 0.71 ± n/a |")  # seed 0 only: 10 / 14
+
+
 def test_results_markdown_states_claims_with_verdicts(small, tmp_path):
     path = F.write_results_markdown(small, tmp_path / "docs" / "results.md",
                                     actor_presets={"quick": (64,)},

@@ -43,9 +43,15 @@ def _cli(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.mark.parametrize("algo", ["frl", "maddpg"])
-def test_smoke_training_learns_and_writes_checkpoints(tmp_path, algo):
-    cfg = EnvConfig.from_dict(LEARN_ENV)
+@pytest.mark.parametrize("algo, scenario", [
+    ("frl", {}), ("maddpg", {}),
+    # issue 26's scarce hop 2: one subcarrier, OFDMA (one UAV forwards per slot); measured
+    # 13.99 → 10.49 (FRL) and 14.75 → 10.63 (MADDPG) seed 0, 13.21 → 10.34 and 15.26 → 10.44
+    # seed 1; greedy 9.20, random 15.23 on seed 0's episodes
+    ("frl", {"hop2_subcarriers": 1, "noma_users": 1}),
+    ("maddpg", {"hop2_subcarriers": 1, "noma_users": 1})])
+def test_smoke_training_learns_and_writes_checkpoints(tmp_path, algo, scenario):
+    cfg = EnvConfig.from_dict(dict(LEARN_ENV, **scenario))
     profile = Profile.from_dict(dict(SMOKE, iterations=90, eval_every=90, checkpoint_every=30,
                                      updates_per_iter=16))
     hyper = {"name": algo, "actor_lr": 3e-4}

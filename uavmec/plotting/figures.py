@@ -639,14 +639,18 @@ def _ratio_cells(recs: Sequence[RunRecord], by: Sequence[str], key: tuple,
 def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = ("policy",),
                            where: Mapping[str, Any] | None = None,
                            references: Sequence[str] = ("random", "greedy"),
-                           uav: bool = True) -> str:
+                           uav: bool = True, policies: Sequence[str] | None = None) -> str:
     """Markdown table: per group of ``by``, seeds (a line above the table where every row
     has the same count), AoI at UAVs (``uav``) and BS (mean ± 95 % CI),
     the lower bound (:mod:`uavmec.analysis.bound`), and BS AoI / each reference policy's on
-    the same seeds (mean ± CI of the per-seed ratios)."""
+    the same seeds (mean ± CI of the per-seed ratios). ``policies``: only their rows (the
+    references' records still give the ratios)."""
     recs = _select(records, where)
     uavs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_uav")}
     bs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_bs")}
+    pcol = next((i for i, k in enumerate(by) if k in ("policy", "algo")), None)
+    if policies and pcol is not None:
+        bs = {k: v for k, v in bs.items() if k[pcol] in set(policies)}
     lbs = {g.key: g.ci for g in group_by(recs, by=by, value="lower_bound_bs")}
     counts = {ci.n for ci in bs.values()}
     bounds = {f"{lbs[k].mean:.2f}" if k in lbs else "–" for k in bs}
@@ -750,6 +754,16 @@ def results_markdown(records: Sequence[RunRecord], *, title: str = "Results",
              claims_markdown(all_claims(records)).rstrip(), "",
              "## Tables", "",
              fig7_tables(records, overhead_cfg=overhead_cfg, actor_presets=actor_presets)]
+    from uavmec.analysis.scenarios import scenario_table_markdown
+
+    sweep = scenario_table_markdown(records)
+    if sweep:
+        lines += ["", "### Every sweep point: each learner over greedy (and random)", "",
+                  "Per sweep point and seed group (tuning seeds, where the options were "
+                  "chosen; fresh seeds): greedy's BS AoI (slots), then each learner's BS AoI "
+                  "over greedy's on the same episodes, mean ± 95 % CI of the per-seed ratios, "
+                  "and in brackets over random's; ⚠ above 0.9× random (the learner failed).",
+                  "", sweep]
     if figures:
         lines += ["", "## Figures", ""]
         for caption, path in figures.items():
