@@ -29,24 +29,28 @@ EXPECTED = {
     "fig1_rewards": ((), set(itertools.product(ALL4, SEEDS))),
     "fig2_trajectories": (("num_devices",), set(itertools.product(("frl",), (9, 18), SEEDS))),
     "fig3_aoi_vs_k": (("num_devices", "hop1_subcarriers"),
-                      set(itertools.product(("frl", "random", "greedy", "static"), (9, 15, 18),
-                                            (2, 4), SEEDS))),
+                      set(itertools.product(("frl", "frl+prior", "random", "greedy", "static"),
+                                            (9, 15, 18), (2, 4), SEEDS))),
     "fig4_uav_compute": (("num_devices", "uav_compute"),
-                         set(itertools.product(ALL5, (9, 15, 18), (True, False), SEEDS))),
+                         set(itertools.product((*ALL5, "frl+prior", "maddpg+prior"), (9, 15, 18, 24),
+                                               (True, False), SEEDS))),
     "fig4b_high_load": (("num_devices", "uav_compute"),
                         set(itertools.product(("random", "greedy", "static"),
                                               (9, 15, 18, 24, 30), (True, False),
                                               SEEDS))),
     "fig5_noma_vs_ofdma": (("hop2_subcarriers", "noma_users"),
-                           set(itertools.product(("frl", "random", "greedy", "static"), (1, 2, 3),
-                                                 (2, 1), SEEDS))),
+                           set(itertools.product(("frl", "frl+prior", "random", "greedy", "static"),
+                                                 (1, 2, 3), (2, 1), SEEDS))),
     "fig6_frl_vs_maddpg_l": (("hop2_subcarriers", "noma_users"),
-                             set(itertools.product(ALL5, (1, 2, 3), (2, 1), SEEDS))),
+                             set(itertools.product((*ALL5, "frl+prior", "maddpg+prior"), (1, 2, 3),
+                                                   (2, 1), SEEDS))),
     "fig9_frl_vs_maddpg": ((), set(itertools.product(
-        ("frl", "maddpg", "frl[paper]", "maddpg[paper]", "random", "greedy", "greedy_obs"),
+        ("frl", "maddpg", "frl[paper]", "maddpg[paper]", "frl+prior", "maddpg+prior", "random",
+         "greedy", "greedy_obs"),
         (100, 101, 102, 103, 104)))),
     "fig11_frl_vs_maddpg_l_fresh": (("hop2_subcarriers", "noma_users"), set(itertools.product(
-        ("frl", "maddpg", "random", "greedy"), (1, 2, 3), (2, 1), (100, 101, 102, 103, 104)))),
+        ("frl", "maddpg", "frl[paper]", "maddpg[paper]", "random", "greedy"), (1, 2, 3), (2, 1),
+        (100, 101, 102, 103, 104)))),
     "fig10_frl_ablation": ((), set(itertools.product(
         ("frl", "frl/no_local_critics", "frl/one_global_critic", "frl/no_federation",
          "frl/independent_init", "frl/policy_delay_1", "random", "greedy"),
@@ -138,10 +142,12 @@ def test_identical_runs_share_a_key(plan):
     policies = [j.spec.policy for j in unique.values() if j.spec.learned]
     assert key("fig4b_high_load", "greedy", 2, num_devices=18, uav_compute=False) == key(
         "fig4_uav_compute", "greedy", 2, num_devices=18, uav_compute=False)
+    # fig. 4 at K = 24 adds 2 learned × 2 modes × 3 seeds (its heuristics are fig. 4b's);
     # fig. 4b adds K = 24, 30 × 2 modes × 3 fixed policies × 3 seeds to fig. 4's heuristic
-    # runs; fig. 9 4 learned × 5 fresh seeds and 3 heuristics × 5 seeds; fig. 10 5 ablations ×
-    # the same 5 seeds (its full FRL and heuristics are fig. 9's); fig. 11 fig. 6's 6 L
-    # settings less the default (fig. 9's) × 2 learned and 2 heuristics × 5 seeds
+    # runs; fig. 9 6 learned (2 algorithms × 3 tracks) × 5 fresh seeds and 3 heuristics × 5
+    # seeds; fig. 10 5 ablations × the same 5 seeds (its full FRL and heuristics are fig. 9's);
+    # fig. 11 fig. 6's 6 L settings less the default (fig. 9's) × 2 learned × 2 tracks and 2
+    # heuristics × 5 seeds
     assert key("fig11_frl_vs_maddpg_l_fresh", "maddpg", 103, hop2_subcarriers=3,
                noma_users=2) == key("fig9_frl_vs_maddpg", "maddpg", 103)
     # fig. 12 adds 4 BenchMARL algorithms × 2 budgets × 3 seeds (its FRL, MADDPG and
@@ -152,13 +158,18 @@ def test_identical_runs_share_a_key(plan):
     # (4 × 2 × 3; K = 15: fig. 12's)
     assert key("fig8_policies_vs_k", "bm_ippo", 2, num_devices=15) == key(
         "fig12_benchmarl_baselines", "bm_ippo", 2)
-    assert len(unique) == 219 + 36 + 35 + 25 + 100 + 24 + 24 and len(baselines) == 48
-    assert len(policies) == 93 + 20 + 25 + 50
+    # figs. 3, 4 and 6 add the prior variants: FRL + prior at F = 2 (3 K × 3 seeds), both at
+    # fig. 4's relay-only K and at K = 24 (5 settings × 2 × 3) and at fig. 6's 5 non-default L
+    # settings (× 2 × 3; fig. 5's are these)
+    assert len(unique) == 219 + 12 + 9 + 30 + 30 + 36 + 45 + 25 + 150 + 24 + 24
+    assert len(baselines) == 48
+    assert len(policies) == 93 + 12 + 9 + 30 + 30 + 30 + 25 + 100
     ablated = {f"frl/{n}": 5 for n in ("no_local_critics", "one_global_critic", "no_federation",
                                         "independent_init", "policy_delay_1")}
     assert {p: policies.count(p) for p in set(policies)} == {
-        "frl": 47 + 25, "maddpg": 38 + 25, "frl+prior": 9, "maddpg+prior": 9, "frl[paper]": 5,
-        "maddpg[paper]": 5, **ablated}
+        "frl": 47 + 6 + 25, "maddpg": 38 + 6 + 25, "frl+prior": 9 + 3 * 3 + 5 * 3 + 5 * 3 + 5,
+        "maddpg+prior": 9 + 5 * 3 + 5 * 3 + 5,
+        "frl[paper]": 5 + 25, "maddpg[paper]": 5 + 25, **ablated}
 
 
 def test_profile_tracks_are_the_profiles_defaults():
@@ -208,6 +219,9 @@ def test_key_ignores_names_and_dirs_but_not_settings():
 def test_command_line_replaces_an_experiment_axis():
     jobs = R.expand_experiment("fig3_aoi_vs_k", ["env.hop1_subcarriers=2,4,8", "seed=0,1,2,3,4",
                                                  "algo=frl"])
+    assert len(jobs) == 3 * 3 * 5 * 2  # × the experiment's two learning tracks
+    jobs = R.expand_experiment("fig3_aoi_vs_k", ["env.hop1_subcarriers=2,4,8", "seed=0,1,2,3,4",
+                                                 "algo=frl", "learning=cpu"])
     assert len(jobs) == 3 * 3 * 5
     assert {j.spec.env.hop1_subcarriers for j in jobs} == {2, 4, 8}
 
@@ -412,7 +426,7 @@ def test_every_figure_and_results_page_from_synthetic_records(tmp_path, plan):
                  "Per-figure tables", "](../figs/fig3_aoi_vs_k.png)",
                  "](../figs/fig8_policies_vs_k.png)"):
         assert part in text, part
-    assert "463 unique runs (236 trained" in text  # figs. 12 and 8 add 48 BenchMARL trainings
+    assert "604 unique runs (377 trained" in text  # figs. 3, 4, 6, 9, 11 add 141 trainings
     # synthetic AoI: a deterministic function of the setting plus 0.2·seed: every claim row has
     # an interval and a verdict; the model claims agree (NOMA, UAV compute lower, more
     # subcarriers lower, more devices higher) except "relay-only better below 16"

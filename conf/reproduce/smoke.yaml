@@ -15,12 +15,12 @@ overrides:                   # passed to every sweep
   - profile.eval_every=8
   - profile.checkpoint_every=4
   - profile.eval_episodes=4
-experiments:                 # per experiment, replacing its axes
-  fig3_aoi_vs_k: ["env.num_devices=9,18"]
-  fig4_uav_compute: ["env.num_devices=9,18"]
+experiments:                 # per experiment, replacing its axes (figs. 3–6: the profile's track only)
+  fig3_aoi_vs_k: ["env.num_devices=9,18", "learning=paper"]
+  fig4_uav_compute: ["env.num_devices=9,18", "learning=paper"]
   fig4b_high_load: ["env.num_devices=9,24"]
-  fig5_noma_vs_ofdma: ["env.hop2_subcarriers=1,3"]
-  fig6_frl_vs_maddpg_l: ["env.hop2_subcarriers=1,3"]
+  fig5_noma_vs_ofdma: ["env.hop2_subcarriers=1,3", "learning=paper"]
+  fig6_frl_vs_maddpg_l: ["env.hop2_subcarriers=1,3", "learning=paper"]
   fig11_frl_vs_maddpg_l_fresh: ["env.hop2_subcarriers=1,3"]
   fig8_policies_vs_k: ["env.num_devices=9,18", "learning=paper,paper_prior",
                        "algo=frl,maddpg,greedy,static,random,bm_mappo"]

@@ -54,8 +54,11 @@ EPISODE_KEYS = frozenset({"num_devices", "num_uavs", "area_m", "layout", "episod
                           "task_data_kb", "task_cycles", "fading"})
 """Env keys whose change changes the episodes drawn for a seed (device and UAV
 positions, task sizes, fading): a comparison along one of them is unpaired."""
-MODEL_POLICIES = ("greedy", "static", "frl", "frl+prior", "maddpg", "maddpg+prior")
-"""Policies over which the model claims are measured, fixed policies first."""
+MODEL_POLICIES = ("greedy", "static", "frl", "maddpg")
+"""Policies over which the model claims are measured, fixed policies first. The prior variants
+are residuals on greedy's observation-only twin and end within a few per cent of greedy, so
+their rows would repeat greedy's; their numbers are in the sweep-point table
+(:mod:`uavmec.analysis.scenarios`)."""
 SYMBOL = {"num_devices": "K", "hop1_subcarriers": "F", "hop2_subcarriers": "L",
           "num_uavs": "M"}
 METRIC = "aoi_bs"

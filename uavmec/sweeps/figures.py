@@ -43,6 +43,9 @@ __all__ = ["FigureSpec", "FIGURES", "EXPERIMENTS", "figure_records", "write_figu
 
 Paths = tuple[Path, Path]
 REFS = ("random", "greedy")
+FIXED = ("greedy", "static", "random")
+PRIOR_NOTE = ("Absolute AoI; the learners over greedy and random, the prior variants "
+              "included: the sweep-point table (\"Every sweep point\", above).")
 
 
 def _plot():
@@ -66,6 +69,11 @@ class FigureSpec:
     """The figure's own table (markdown, from its records) instead of the results table."""
     table_uav: bool = True
     """The results table's UAV-tier column; off for a figure of BS AoI only."""
+    table_policies: tuple[str, ...] = ()
+    """Only these policies' rows (the others are another figure's table: ``table_note`` says
+    which); empty = every policy."""
+    table_ratios: bool = True
+    """The BS / random and BS / greedy columns; off where the sweep-point table has them."""
 
 
 FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
@@ -74,31 +82,42 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                ("policy",)),
     FigureSpec("fig2_trajectories", "Fig. 2: FRL UAV trajectories, K = 9 and K = 18",
                lambda r, p: _plot().fig2_trajectories(r, p, num_devices=(9, 18), algos=("frl",)),
-               ("policy", "env.num_devices")),
+               ("policy", "env.num_devices"),
+               table_note="Its runs are fig. 3's FRL points at F = 4, K = 9 and 18 (its table)."),
     FigureSpec("fig3_aoi_vs_k", "Fig. 3: mean AoI at the UAVs and at the BS vs K, per F",
                lambda r, p: _plot().fig3_aoi_vs_devices(r, p, algo="frl", references=REFS),
-               ("policy", "env.hop1_subcarriers", "env.num_devices")),
+               ("policy", "env.hop1_subcarriers", "env.num_devices"),
+               table_policies=("frl", *FIXED), table_note=PRIOR_NOTE, table_ratios=False),
     FigureSpec("fig4_uav_compute", "Fig. 4: AoI vs K with UAV compute and relay-only",
                lambda r, p: _plot().fig4_uav_compute(r, p, algos=("frl", "maddpg"),
                                                      references=REFS),
-               ("policy", "env.uav_compute", "env.num_devices")),
+               ("policy", "env.uav_compute", "env.num_devices"),
+               table_policies=("frl", "maddpg", *FIXED), table_note=PRIOR_NOTE, table_ratios=False),
     FigureSpec("fig4b_high_load",
                "Fig. 4b: AoI vs K up to high load with UAV compute and relay-only, fixed policies",
                lambda r, p: _plot().fig4_uav_compute(r, p, algos=("greedy", "static"),
                                                      references=("random",)),
                ("policy", "env.uav_compute", "env.num_devices"),
-               table_note="Its numbers are fig. 4's table (K ≤ 18) and the claim rows "
+               table_note="Its numbers are fig. 4's table (K ≤ 24) and the claim rows "
                           "\"UAV compute vs relay-only\" at K = 24 and 30 (greedy, static)."),
     FigureSpec("fig5_noma_vs_ofdma", "Fig. 5: AoI vs L, PD-NOMA vs OFDMA",
                lambda r, p: _plot().fig5_aoi_vs_hop2(r, p, algo="frl", references=REFS),
-               ("policy", "env.noma_users", "env.hop2_subcarriers")),
-    FigureSpec("fig6_frl_vs_maddpg_l", "Fig. 6: BS AoI vs L, FRL vs MADDPG, PD-NOMA and OFDMA",
-               lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
-               ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False),
+               ("policy", "env.noma_users", "env.hop2_subcarriers"),
+               table_policies=("frl", *FIXED), table_note=PRIOR_NOTE, table_ratios=False),
+    FigureSpec("fig6_frl_vs_maddpg_l", "Fig. 6: BS AoI vs L, FRL vs MADDPG (from scratch and on the "
+               "greedy prior), PD-NOMA and OFDMA",
+               lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(
+                   r, p, algos=("frl", "maddpg", "frl+prior", "maddpg+prior"), references=REFS),
+               ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False,
+               table_policies=("maddpg",),
+               table_note="FRL, greedy, static and random at these points are fig. 5's runs "
+                          "(its table), every learner over greedy the sweep-point table's; "
+                          "MADDPG:"),
     FigureSpec("fig9_frl_vs_maddpg",
                "Fig. 9: FRL vs MADDPG on fresh seeds (100–104), return per training episode, "
-               "learning=cpu (solid) and paper (dashed)",
-               lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg", "frl[paper]",
+               "learning=cpu (solid), paper (dashed) and on the greedy prior",
+               lambda r, p: _plot().fig1_rewards(r, p, algos=("frl", "maddpg", "frl+prior",
+                                                              "maddpg+prior", "frl[paper]",
                                                               "maddpg[paper]"),
                                                  references=(*REFS, "greedy_obs")),
                ("policy",)),
@@ -108,9 +127,14 @@ FIGURES: dict[str, FigureSpec] = {s.experiment: s for s in (
                lambda r, p: _plot().fig8_policies_vs_devices(r, p),
                ("policy", "env.num_devices"), table_uav=False),
     FigureSpec("fig11_frl_vs_maddpg_l_fresh",
-               "Fig. 11: BS AoI vs L, FRL vs MADDPG on fresh seeds (100–104), PD-NOMA and OFDMA",
-               lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(r, p, references=REFS),
-               ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False),
+               "Fig. 11: BS AoI vs L, FRL vs MADDPG on fresh seeds (100–104), PD-NOMA and OFDMA, "
+               "learning=cpu (solid) and paper (dashed)",
+               lambda r, p: _plot().fig6_bs_aoi_vs_hop2_algos(
+                   r, p, algos=("frl", "maddpg", "frl[paper]", "maddpg[paper]"),
+                   references=REFS),
+               ("policy", "env.noma_users", "env.hop2_subcarriers"), table_uav=False,
+               table_note="Its numbers are the fresh-seed rows of the sweep-point table "
+                          "(\"Every sweep point\", above)."),
     FigureSpec("fig12_benchmarl_baselines",
                "Fig. 12: BenchMARL's MAPPO, IPPO, MADDPG, MASAC (defaults, 2×128 MLPs) at the "
                "quick budget and 5× it, beside FRL and MADDPG, default scenario, seeds 0–2",
@@ -257,14 +281,18 @@ def results_page(by_experiment: Mapping[str, Sequence[RunRecord]], *, label: str
         shown = recs
         if spec is not None and spec.table_note:
             extra += [spec.table_note, ""]
-            continue
+            if not spec.table_policies:
+                continue
         if not shown:
             extra.append("_no records_")
         elif spec is not None and spec.table is not None:
             extra.append(spec.table(shown))
         else:
             extra.append(results_table_markdown(shown, by=spec.table_by if spec else ("policy",),
-                                                uav=spec.table_uav if spec else True))
+                                                uav=spec.table_uav if spec else True,
+                                                policies=spec.table_policies if spec else None,
+                                                references=(REFS if spec is None or spec.table_ratios
+                                                            else ())))
         for n in (notes or {}).get(e, ()):
             extra.append(f"\n> note: {n}")
         extra.append("")
