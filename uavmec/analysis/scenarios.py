@@ -36,17 +36,17 @@ def scenario_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
     """One dict per (seed group, sweep point) with greedy and a learner: ``group``,
     ``setting``, ``seeds`` (greedy's), ``greedy`` (mean BS AoI) and per learner
     ``{"vs_greedy": MeanCI, "vs_random": float | None, "n": seeds}``."""
-    points: dict[tuple[str, str], list[RunRecord]] = {}
+    points: dict[tuple[str, str], tuple[dict[str, Any], list[RunRecord]]] = {}
     for r in records:
         group = "tuning" if r.seed < FRESH_SEEDS_FROM else "fresh"
         env = r.config.to_dict()
-        points.setdefault((group, json.dumps(env, sort_keys=True)), []).append(r)
+        points.setdefault((group, json.dumps(env, sort_keys=True)), (env, []))[1].append(r)
     rows = []
-    for (group, sig), recs in points.items():
+    for (group, _), (env, recs) in points.items():
         greedy, random = _by_seed(recs, "greedy"), _by_seed(recs, "random")
         if not greedy:
             continue
-        row: dict[str, Any] = {"group": group, "env": json.loads(sig), "learners": {}}
+        row: dict[str, Any] = {"group": group, "env": env, "learners": {}}
         for pol in LEARNERS:
             mine = _by_seed(recs, pol)
             seeds = sorted(set(mine) & set(greedy))

@@ -613,11 +613,16 @@ def _fmt(ci_mean: float, hw: float) -> str:
     return f"{ci_mean:.2f} ± {hw:.2f}" if math.isfinite(hw) else f"{ci_mean:.2f} ± n/a"
 
 
+def _policy_column(by: Sequence[str]) -> int | None:
+    """Index of the policy (or algo) key in a table's group keys ``by``, if any."""
+    return next((i for i, k in enumerate(by) if k in ("policy", "algo")), None)
+
+
 def _ratio_cells(recs: Sequence[RunRecord], by: Sequence[str], key: tuple,
                  references: Sequence[str]) -> list[str]:
     """Per reference policy, the mean ± CI over seeds of BS AoI / the reference's BS AoI of
     the same seed and group (the policy column of ``by`` replaced by the reference)."""
-    pcol = next((i for i, k in enumerate(by) if k in ("policy", "algo")), None)
+    pcol = _policy_column(by)
     cells = []
     for ref in references:
         if pcol is None:
@@ -648,7 +653,7 @@ def results_table_markdown(records: Sequence[RunRecord], *, by: Sequence[str] = 
     recs = _select(records, where)
     uavs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_uav")}
     bs = {g.key: g.ci for g in group_by(recs, by=by, value="aoi_bs")}
-    pcol = next((i for i, k in enumerate(by) if k in ("policy", "algo")), None)
+    pcol = _policy_column(by)
     if policies and pcol is not None:
         bs = {k: v for k, v in bs.items() if k[pcol] in set(policies)}
     lbs = {g.key: g.ci for g in group_by(recs, by=by, value="lower_bound_bs")}

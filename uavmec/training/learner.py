@@ -248,29 +248,29 @@ class Learner:
         return {"critic_updates": self.critic_updates, "actor_updates": self.actor_updates,
                 "federation_rounds": self.federation_rounds}
 
-    def actor_state(self) -> dict[str, torch.Tensor]:
-        """A copy of both online actors' parameters (what model selection keeps), by name."""
+    def _actor_leaves(self) -> dict[str, torch.Tensor]:
+        """Both online actors' parameter tensors by name (``uav.<key>``, ``bs.<key>``)."""
         out = {}
         for group in ("uav", "bs"):
             params = getattr(self.loss, f"{group}_actor_params")
             for key, leaf in params.items(include_nested=True, leaves_only=True):
-                name = ".".join(key) if isinstance(key, tuple) else key
-                out[f"{group}.{name}"] = leaf.detach().clone()
+                out[f"{group}.{'.'.join(key) if isinstance(key, tuple) else key}"] = leaf
         return out
+
+    def actor_state(self) -> dict[str, torch.Tensor]:
+        """A copy of both online actors' parameters (what model selection keeps), by name."""
+        return {name: leaf.detach().clone() for name, leaf in self._actor_leaves().items()}
 
     @torch.no_grad()
     def load_actor_state(self, state: Mapping[str, torch.Tensor]) -> None:
         """Copy :meth:`actor_state` back into the online actors, in place (targets, critics
         and optimizers untouched: the policy the run is evaluated with)."""
-        mine = self.actor_state()
+        mine = self._actor_leaves()
         if set(mine) != set(state):
             raise ValueError("actor state does not match the actors: "
                              f"{sorted(set(mine) ^ set(state))[:3]}")
-        for group in ("uav", "bs"):
-            params = getattr(self.loss, f"{group}_actor_params")
-            for key, leaf in params.items(include_nested=True, leaves_only=True):
-                name = ".".join(key) if isinstance(key, tuple) else key
-                leaf.data.copy_(state[f"{group}.{name}"])
+        for name, leaf in mine.items():
+            leaf.data.copy_(state[name])
 
     def state_dict(self) -> dict[str, Any]:
         """Networks and targets (the loss), both optimizers, the updater, the counters and the

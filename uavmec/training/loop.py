@@ -353,6 +353,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
     start_iter, frames, wall_before = 0, 0, 0.0
     ckpt_path = run_dir / CHECKPOINT
     saved: dict[str, Any] | None = None  # the checkpoint's collection state (exact resume)
+    saved_selection: dict[str, Any] | None = None  # and its model-selection state
     if resume and ckpt_path.exists():
         ckpt = torch.load(ckpt_path, weights_only=False, map_location="cpu")  # any device's run
         check_resume(ckpt, run_cfg, ckpt_path)
@@ -360,6 +361,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
         history, start_iter = ckpt["history"], int(ckpt["iteration"])
         frames, wall_before = int(ckpt["frames"]), float(ckpt["wall_s"])
         saved = ckpt.get("collection")
+        saved_selection = ckpt.get("selection")
         if saved is None:
             raise UsageError(f"`resume`: {ckpt_path} holds no collection state (replay buffer, "
                              "envs, RNGs: written by an older uavmec), so it cannot be resumed "
@@ -377,8 +379,7 @@ def train(env_cfg: EnvConfig, *, algo: Mapping[str, Any], profile: Profile, seed
                                seed=(validation_seed(seed, eval_seed_offset=eval_seed_offset)
                                      if learner.validation["every"] else 0),
                                last_iteration=profile.iterations)
-    if resume and ckpt_path.exists():
-        selection.load_state_dict(ckpt.get("selection"))
+    selection.load_state_dict(saved_selection)
     t0 = time.perf_counter()
     env_seed = seed
     env = learning_env(env_cfg, learner.prior, options, num_envs=profile.num_envs,
